@@ -55,7 +55,7 @@ impl ModelDescription {
 
         let model_variables: Vec<ScalarVariable> =
             vars.iter().map(|v| scalar_variable(v, &ctx)).collect();
-        let model_structure = model_structure(vars, &ctx)?;
+        let model_structure = model_structure(vars, &ctx);
 
         let mut md = ModelDescription {
             fmi_version: "2.0".to_owned(),
@@ -554,7 +554,7 @@ fn dep_indices(v: &VarSpec, ctx: &Ctx<'_>) -> Option<Vec<u32>> {
     })
 }
 
-fn model_structure(vars: &[VarSpec], ctx: &Ctx<'_>) -> Result<ModelStructure, Error> {
+fn model_structure(vars: &[VarSpec], ctx: &Ctx<'_>) -> ModelStructure {
     let mut ms = ModelStructure::default();
     let is_derivative = |v: &VarSpec| {
         matches!(
@@ -607,5 +607,5 @@ fn model_structure(vars: &[VarSpec], ctx: &Ctx<'_>) -> Result<ModelStructure, Er
             });
         }
     }
-    Ok(ms)
+    ms
 }
