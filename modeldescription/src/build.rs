@@ -208,6 +208,21 @@ fn validate_meta(meta: &FmuMeta) -> Result<(), Error> {
         ] {
             finite(|| format!("DefaultExperiment {what}"), v)?;
         }
+        let bad = |reason: &str| Error::InvalidMeta {
+            field: "default_experiment",
+            reason: reason.into(),
+        };
+        if let (Some(t0), Some(t1)) = (de.start_time, de.stop_time) {
+            if t1 < t0 {
+                return Err(bad("stopTime is before startTime"));
+            }
+        }
+        if de.tolerance.is_some_and(|t| t <= 0.0) {
+            return Err(bad("tolerance must be > 0"));
+        }
+        if de.step_size.is_some_and(|h| h <= 0.0) {
+            return Err(bad("stepSize must be > 0"));
+        }
     }
     Ok(())
 }

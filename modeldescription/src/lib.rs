@@ -16,11 +16,11 @@
 //! * [`ModelDescription`] and its children are plain data types mirroring the XSD
 //!   (module [`model`]); they derive `serde::Deserialize` for quick-xml, which is the
 //!   reader ([`ModelDescription::from_xml_str`]).
-//! * The writer ([`ModelDescription::to_xml_string`], module [`write`]) is a
+//! * The writer ([`ModelDescription::to_xml_string`], module [`mod@write`]) is a
 //!   hand-written quick-xml event writer, because it must emit elements *and
 //!   attributes* in XSD order, omit empty sections the XSD forbids, keep
 //!   `dependencies=""`, and format floats so that they round-trip exactly.
-//! * The GUID ([`ModelDescription::guid`], module [`guid`]) is a 128-bit FNV-1a hash of
+//! * The GUID ([`ModelDescription::guid`], module [`mod@guid`]) is a 128-bit FNV-1a hash of
 //!   the canonical XML without guid and timestamp: deterministic, and it changes
 //!   whenever anything in the table or metadata changes.
 //! * [`documentation::variables_html`] renders the table as a self-contained HTML page.

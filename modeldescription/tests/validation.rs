@@ -342,4 +342,17 @@ fn names_and_meta() {
         real(None, None),
     ));
     assert!(matches!(err(&vars), Error::MultipleIndependent { .. }));
+
+    let mut m = meta();
+    m.default_experiment = Some(DefaultExperiment {
+        step_size: Some(0.0),
+        ..DefaultExperiment::default()
+    });
+    assert!(matches!(
+        ModelDescription::from_table(&m, &table()),
+        Err(Error::InvalidMeta {
+            field: "default_experiment",
+            ..
+        })
+    ));
 }
