@@ -1,1 +1,60 @@
-//! placeholder
+//! # ves-device-bridge — the VES-II roller rig, in pure Rust
+//!
+//! Everything between the endoscope physics (an FMU, plugged in later through
+//! [`servo::HapticModel`]) and the haptic training rig of the VES paper (§3–4): four rubber
+//! rollers on ±45° axes driven through two differential gears by two DC motors, a six-axis
+//! force sensor beneath the mechanism and two encoders at the insertion hole.
+//!
+//! ```text
+//!                 host (bridge process)                       │        rig (firmware or virtual)
+//!  HapticModel ──LocalModel──┐                                │
+//!  (FMU, later; SpringWall)  ▼                                │
+//!   Measurement ─► servo::Servo ─► safety ─► servo::Actuation │   virtual_rig::VirtualRig
+//!        ▲         free/elastic/   limits,    wrench → volts  │     command watchdog, latches
+//!        │         impedance       watchdogs        │         │            │
+//!   host::HostController ◄── StatusFrame ◄─ protocol ◄─ transport ◄─ mechanism::Rig (plant)
+//!   (zero, tare, filters) ──► CommandFrame ─► protocol ─► transport ─►  roller, motor, sensor
+//! ```
+//!
+//! * Plant ([`mechanism::Rig`]): scope as a lumped mass/inertia between the hand and the
+//!   rollers; roller kinematics/statics ([`roller`]), Coulomb stick/slip at each roller with
+//!   preload, DC motor electrics and friction ([`motor`]), encoders and force sensor
+//!   ([`sensor`]). Stepped by `Rig::step(dt, volts, hand)`.
+//! * Control ([`servo`], [`safety`], [`host`]): the paper's force → theoretical position →
+//!   PID → voltage loop (free and elastic modes) and an impedance mode rendering a local linear
+//!   model of the physics with passivity damping b > K·T/2 + |B|.
+//! * Wire ([`protocol`], [`transport`], `PROTOCOL.md`): versioned little-endian frames with
+//!   CRC-32 and sequence checks over UDP or SLIP-framed serial.
+//! * Without hardware: [`virtual_rig::run_virtual_rig`] serves the plant behind the protocol
+//!   with a scripted hand ([`script`]); [`fig8`] reproduces the paper's Fig. 8 in-process.
+//!
+//! All quantities are SI inside (m, rad, s, N, N·m, V, A); counts, microseconds and f32
+//! volts exist only at the protocol edge. All parameters live in one TOML file
+//! ([`config::RigConfig`], example `rig.toml`).
+
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod config;
+pub mod error;
+pub mod fig8;
+pub mod host;
+pub mod mechanism;
+pub mod motor;
+pub mod protocol;
+pub mod roller;
+pub mod safety;
+pub mod script;
+pub mod sensor;
+pub mod servo;
+pub mod transport;
+pub mod virtual_rig;
+
+pub use config::RigConfig;
+pub use error::{BridgeError, Result};
+pub use host::HostController;
+pub use mechanism::{HandInput, Rig, RigOutputs};
+pub use roller::{Kinematics, ScopeRates, Wrench};
+pub use safety::{Fault, SafetySupervisor};
+pub use servo::{HapticModel, LocalModel, Servo, ServoMode, SpringWall};
+pub use virtual_rig::{run_virtual_rig, VirtualRig, VirtualRigServer, VirtualRigStats};

@@ -1,0 +1,520 @@
+//! Servo and controller library (paper §4): free, elastic and impedance modes.
+//!
+//! # The paper's control, as implemented
+//!
+//! "The control system gets force information from the force sensor and calculates the value
+//! of the theoretical position of the endoscope. Then it compares the theoretical position
+//! with the current position measured, and decides what output voltage to supply." Here the
+//! *model* is a virtual scope of mass m_v and damping b_v driven by the measured load F (the
+//! push of the trainee, read by the six-axis sensor) and by the virtual environment:
+//!
+//! ```text
+//!     m_v·ẍ_t + b_v·ẋ_t + F_env(x_t, ẋ_t) = F                      (admittance model)
+//!     F_cmd = K_p·(x_t − x) + K_i·∫(x_t − x) dt + K_d·(ẋ_t − ẋ)     (PID position loop)
+//!     V     = R·τ/k_t + k_e·ω_m,   τ = Jᵀ⁻¹·F_cmd                   (actuation, see [`Actuation`])
+//! ```
+//!
+//! integrated with implicit Euler at the servo rate. **Free mode**: F_env = 0, so the scope
+//! follows the hand and the reactive force stays at b_v·v + m_v·a ≈ 0. **Elastic mode**: a
+//! one-sided Kelvin–Voigt wall beyond the contact depth x_c, `F_env = k·(x_t − x_c) + b_c·ẋ_t`
+//! (never pulling) with b_c = 2ζ√(k·m_v): in equilibrium `F = k·(x − x_c)`, and after the hand
+//! lets go the model relaxes to x_c and the servo drives the scope back to where contact began
+//! (ζ = 1 avoids an overshoot into free space). Roll works the same way with its own gains.
+//!
+//! **Impedance mode** renders a force computed by the endoscope model directly on the motors:
+//! `F_cmd = F0 + ∂F/∂x·(x − x0) + ∂F/∂θ·(θ − θ0) − (B + b)·ẋ_f`, where the local linear model
+//! ([`LocalModel`]) is refreshed whenever the (slower) physics delivers one and evaluated at
+//! every servo tick, so the force loop runs at the servo rate (≥ 1 kHz) regardless of the
+//! physics rate. `ẋ_f` is the low-pass-filtered encoder velocity, B the model's own damping,
+//! and b the added damping chosen from the sampled-wall passivity condition (Colgate & Brown)
+//! `b > K·T/2 + |B|` with K the local stiffness |∂F/∂x| and T the servo period: see
+//! [`passivity_damping_bound`].
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::{MotorConfig, RigConfig, ServoConfig};
+use crate::error::Result;
+use crate::motor::DcMotor;
+use crate::roller::{Kinematics, ScopeRates, Wrench};
+
+/// Minimum added damping for a passive sampled virtual wall: `K·T/2 + |B|`
+/// (Colgate & Brown), with K the wall stiffness [N/m or N·m/rad], T the sample period [s] and B
+/// the model's own (possibly negative) damping [N·s/m or N·m·s/rad].
+#[must_use]
+pub fn passivity_damping_bound(stiffness: f64, period_s: f64, model_damping: f64) -> f64 {
+    stiffness.abs() * period_s / 2.0 + model_damping.abs()
+}
+
+/// First-order low-pass filter y' = (x − y)·2πf_c, discretised exactly for a fixed step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LowPass {
+    alpha: f64,
+    y: Option<f64>,
+}
+
+impl LowPass {
+    /// Filter with cut-off `cutoff_hz` sampled every `dt_s`.
+    pub fn new(cutoff_hz: f64, dt_s: f64) -> Self {
+        Self { alpha: 1.0 - (-std::f64::consts::TAU * cutoff_hz * dt_s).exp(), y: None }
+    }
+
+    /// Feed one sample; the first sample initialises the output.
+    pub fn update(&mut self, x: f64) -> f64 {
+        let y = match self.y {
+            None => x,
+            Some(y) => y + self.alpha * (x - y),
+        };
+        self.y = Some(y);
+        y
+    }
+
+    /// Current output (0 before the first sample).
+    pub fn value(&self) -> f64 {
+        self.y.unwrap_or(0.0)
+    }
+
+    /// Forget the state.
+    pub fn reset(&mut self) {
+        self.y = None;
+    }
+}
+
+/// Velocity from successive quantised positions: finite difference, then [`LowPass`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VelocityEstimator {
+    filter: LowPass,
+    last: Option<(f64, f64)>,
+}
+
+impl VelocityEstimator {
+    /// Estimator with the given cut-off [Hz] at the nominal sample period [s].
+    pub fn new(cutoff_hz: f64, dt_s: f64) -> Self {
+        Self { filter: LowPass::new(cutoff_hz, dt_s), last: None }
+    }
+
+    /// Feed position `x` at time `t_s`; returns the filtered velocity.
+    pub fn update(&mut self, t_s: f64, x: f64) -> f64 {
+        if let Some((t0, x0)) = self.last {
+            let dt = t_s - t0;
+            if dt > 0.0 {
+                self.filter.update((x - x0) / dt);
+            }
+        } else {
+            self.filter.update(0.0);
+        }
+        self.last = Some((t_s, x));
+        self.filter.value()
+    }
+}
+
+/// What the host knows about the scope after one rig frame, in SI.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Measurement {
+    /// Rig time of the frame [s].
+    pub t_s: f64,
+    /// Insertion depth from the encoder, relative to start-up zero [m].
+    pub depth_m: f64,
+    /// Roll from the encoder, relative to start-up zero [rad].
+    pub roll_rad: f64,
+    /// Filtered insertion speed [m/s].
+    pub v_m_s: f64,
+    /// Filtered roll rate [rad/s].
+    pub omega_rad_s: f64,
+    /// Filtered load of the scope on the mechanism (≈ the trainee's push and twist) [N, N·m].
+    pub load: Wrench,
+}
+
+/// A physics update linearised about (depth_m, roll_rad): the wrench the virtual colon exerts
+/// on the scope at the handle (positive force pushes the scope *in*; a wall resisting insertion
+/// gives a negative force and a negative ∂F/∂depth), with its directional derivatives.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[allow(non_snake_case)]
+pub struct LocalModel {
+    /// Model time of the update [s] (same clock as the servo's `now`).
+    pub t_s: f64,
+    /// Depth the model was evaluated at [m].
+    pub depth_m: f64,
+    /// Roll the model was evaluated at [rad].
+    pub roll_rad: f64,
+    /// Axial force on the scope F0 [N].
+    pub force_n: f64,
+    /// Torque on the scope T0 [N·m].
+    pub torque_nm: f64,
+    /// ∂F/∂depth [N/m].
+    pub dF_ddepth: f64,
+    /// ∂F/∂roll [N/rad].
+    pub dF_droll: f64,
+    /// ∂T/∂depth [N·m/m].
+    pub dT_ddepth: f64,
+    /// ∂T/∂roll [N·m/rad].
+    pub dT_droll: f64,
+    /// The model's own insertion damping B, rendered as −B·v [N·s/m] (0 if none).
+    pub damping_n_s_per_m: f64,
+    /// The model's own roll damping, rendered as −B_r·ω [N·m·s/rad] (0 if none).
+    pub roll_damping_nm_s_per_rad: f64,
+}
+
+impl LocalModel {
+    /// F(x) = F0 + ∂F/∂x·(x − x0) + ∂F/∂θ·(θ − θ0), and the same for T (stiffness part only).
+    #[must_use]
+    pub fn evaluate(&self, depth_m: f64, roll_rad: f64) -> Wrench {
+        let dx = depth_m - self.depth_m;
+        let dr = roll_rad - self.roll_rad;
+        Wrench {
+            force_n: self.force_n + self.dF_ddepth * dx + self.dF_droll * dr,
+            torque_nm: self.torque_nm + self.dT_ddepth * dx + self.dT_droll * dr,
+        }
+    }
+
+    /// Local insertion stiffness K = |∂F/∂depth| [N/m].
+    pub fn insertion_stiffness(&self) -> f64 {
+        self.dF_ddepth.abs()
+    }
+
+    /// Local roll stiffness |∂T/∂roll| [N·m/rad].
+    pub fn roll_stiffness(&self) -> f64 {
+        self.dT_droll.abs()
+    }
+}
+
+/// A source of haptic physics: the FMU adaptor implements this later.
+pub trait HapticModel {
+    /// Advance/evaluate the model at the measured pose and time; return its local linear model.
+    fn update(&mut self, depth_m: f64, roll_rad: f64, t_s: f64) -> Result<LocalModel>;
+}
+
+/// Analytic virtual wall: `F = −k·(x − x_wall)` for x > x_wall, else 0 (torque: optional
+/// torsional spring about `roll_center_rad`). For tests and bring-up.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SpringWall {
+    /// Wall depth [m].
+    pub wall_depth_m: f64,
+    /// Wall stiffness [N/m].
+    pub stiffness_n_per_m: f64,
+    /// Torsional stiffness [N·m/rad] (0: no roll resistance).
+    pub roll_stiffness_nm_per_rad: f64,
+    /// Centre of the torsional spring [rad].
+    pub roll_center_rad: f64,
+    /// Number of updates served (for multirate tests).
+    pub updates: u64,
+}
+
+impl SpringWall {
+    /// Wall at `wall_depth_m` with stiffness `k` [N/m] and no roll spring.
+    pub fn new(wall_depth_m: f64, k: f64) -> Self {
+        Self { wall_depth_m, stiffness_n_per_m: k, roll_stiffness_nm_per_rad: 0.0, roll_center_rad: 0.0, updates: 0 }
+    }
+
+    /// Exact force at `depth_m` [N].
+    pub fn force_at(&self, depth_m: f64) -> f64 {
+        if depth_m > self.wall_depth_m {
+            -self.stiffness_n_per_m * (depth_m - self.wall_depth_m)
+        } else {
+            0.0
+        }
+    }
+}
+
+impl HapticModel for SpringWall {
+    fn update(&mut self, depth_m: f64, roll_rad: f64, t_s: f64) -> Result<LocalModel> {
+        self.updates += 1;
+        let inside = depth_m > self.wall_depth_m;
+        Ok(LocalModel {
+            t_s,
+            depth_m,
+            roll_rad,
+            force_n: self.force_at(depth_m),
+            torque_nm: -self.roll_stiffness_nm_per_rad * (roll_rad - self.roll_center_rad),
+            dF_ddepth: if inside { -self.stiffness_n_per_m } else { 0.0 },
+            dF_droll: 0.0,
+            dT_ddepth: 0.0,
+            dT_droll: -self.roll_stiffness_nm_per_rad,
+            damping_n_s_per_m: 0.0,
+            roll_damping_nm_s_per_rad: 0.0,
+        })
+    }
+}
+
+/// Parameters of the elastic mode.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ElasticParams {
+    /// Depth at which the scope touches the virtual colon [m].
+    pub contact_depth_m: f64,
+    /// Virtual spring stiffness beyond the contact [N/m].
+    pub stiffness_n_per_m: f64,
+    /// Optional torsional spring about the roll at mode entry [N·m/rad] (0: free roll).
+    pub roll_stiffness_nm_per_rad: f64,
+}
+
+/// Servo operating mode.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum ServoMode {
+    /// No contact: render zero force.
+    Free,
+    /// Virtual spring beyond a contact depth.
+    Elastic(ElasticParams),
+    /// Render the [`LocalModel`] wrench with passivity damping.
+    Impedance,
+}
+
+/// Virtual environment seen by one admittance axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Env {
+    None,
+    /// One-sided wall at `x_c` (resists x > x_c only).
+    Wall { x_c: f64, k: f64, b: f64 },
+    /// Two-sided spring about `x_c`.
+    Spring { x_c: f64, k: f64, b: f64 },
+}
+
+/// One axis of the admittance (model) + PID position servo.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct AdmittanceAxis {
+    m: f64,
+    b: f64,
+    kp: f64,
+    ki: f64,
+    kd: f64,
+    i_lim: f64,
+    x_t: f64,
+    v_t: f64,
+    integ: f64,
+}
+
+impl AdmittanceAxis {
+    fn resync(&mut self, x: f64, v: f64) {
+        self.x_t = x;
+        self.v_t = v;
+        self.integ = 0.0;
+    }
+
+    /// Advance the model by `h` with measured load `f`, then the PID on (x, v).
+    fn step(&mut self, h: f64, f: f64, x: f64, v: f64, env: Env) -> f64 {
+        let solve = |k: f64, bc: f64, x_c: f64| -> f64 {
+            (self.m * self.v_t / h + f - k * (self.x_t - x_c)) / (self.m / h + self.b + bc + h * k)
+        };
+        let v_new = match env {
+            Env::None => solve(0.0, 0.0, 0.0),
+            Env::Spring { x_c, k, b } => solve(k, b, x_c),
+            Env::Wall { x_c, k, b } => {
+                let vc = solve(k, b, x_c);
+                let xn = self.x_t + h * vc;
+                if xn > x_c && k * (xn - x_c) + b * vc > 0.0 {
+                    vc
+                } else {
+                    solve(0.0, 0.0, 0.0)
+                }
+            }
+        };
+        self.v_t = v_new;
+        self.x_t += h * v_new;
+        let e = self.x_t - x;
+        self.integ = (self.integ + self.ki * e * h).clamp(-self.i_lim, self.i_lim);
+        self.kp * e + self.integ + self.kd * (self.v_t - v)
+    }
+}
+
+/// Impedance renderer: local linear model + passivity damping.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImpedanceRenderer {
+    period_s: f64,
+    margin: f64,
+    min_b: f64,
+    min_b_roll: f64,
+    model: Option<LocalModel>,
+    b: f64,
+    b_roll: f64,
+}
+
+impl ImpedanceRenderer {
+    /// Renderer for the servo period and damping policy of `cfg`.
+    pub fn new(cfg: &ServoConfig) -> Self {
+        Self {
+            period_s: 1.0 / cfg.rate_hz,
+            margin: cfg.passivity_margin,
+            min_b: cfg.min_damping_n_s_per_m,
+            min_b_roll: cfg.min_roll_damping_nm_s_per_rad,
+            model: None,
+            b: cfg.min_damping_n_s_per_m,
+            b_roll: cfg.min_roll_damping_nm_s_per_rad,
+        }
+    }
+
+    /// Adopt a new local model and recompute the rendered damping from the passivity bound.
+    pub fn set_model(&mut self, m: LocalModel) {
+        let (bx, br) = Self::bounds_for(&m, self.period_s);
+        self.b = (self.margin * bx).max(self.min_b);
+        self.b_roll = (self.margin * br).max(self.min_b_roll);
+        self.model = Some(m);
+    }
+
+    fn bounds_for(m: &LocalModel, t: f64) -> (f64, f64) {
+        (
+            passivity_damping_bound(m.insertion_stiffness(), t, m.damping_n_s_per_m),
+            passivity_damping_bound(m.roll_stiffness(), t, m.roll_damping_nm_s_per_rad),
+        )
+    }
+
+    /// The current local model, if any.
+    pub fn model(&self) -> Option<&LocalModel> {
+        self.model.as_ref()
+    }
+
+    /// Passivity bounds (K·T/2 + |B|) [insertion N·s/m, roll N·m·s/rad] for the current model.
+    pub fn passivity_bound(&self) -> (f64, f64) {
+        self.model.map(|m| Self::bounds_for(&m, self.period_s)).unwrap_or((0.0, 0.0))
+    }
+
+    /// Added damping actually rendered [insertion N·s/m, roll N·m·s/rad].
+    pub fn damping(&self) -> (f64, f64) {
+        (self.b, self.b_roll)
+    }
+
+    /// Wrench the rollers should exert on the scope now.
+    pub fn render(&self, meas: &Measurement) -> Wrench {
+        let Some(m) = self.model else { return Wrench::default() };
+        let w = m.evaluate(meas.depth_m, meas.roll_rad);
+        Wrench {
+            force_n: w.force_n - (m.damping_n_s_per_m + self.b) * meas.v_m_s,
+            torque_nm: w.torque_nm - (m.roll_damping_nm_s_per_rad + self.b_roll) * meas.omega_rad_s,
+        }
+    }
+}
+
+/// The servo: mode logic on top of two admittance axes and the impedance renderer. Output is
+/// the wrench the rollers should apply on the scope; [`Actuation`] turns it into volts.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Servo {
+    cfg: ServoConfig,
+    mode: ServoMode,
+    lin: AdmittanceAxis,
+    rot: AdmittanceAxis,
+    roll_center_rad: f64,
+    imp: ImpedanceRenderer,
+    synced: bool,
+}
+
+impl Servo {
+    /// A servo in free mode.
+    pub fn new(cfg: &ServoConfig) -> Self {
+        let lin = AdmittanceAxis {
+            m: cfg.virtual_mass_kg,
+            b: cfg.virtual_damping_n_s_per_m,
+            kp: cfg.kp_n_per_m,
+            ki: cfg.ki_n_per_m_s,
+            kd: cfg.kd_n_s_per_m,
+            i_lim: cfg.integral_limit_n,
+            x_t: 0.0,
+            v_t: 0.0,
+            integ: 0.0,
+        };
+        let rot = AdmittanceAxis {
+            m: cfg.virtual_roll_inertia_kg_m2,
+            b: cfg.virtual_roll_damping_nm_s_per_rad,
+            kp: cfg.kp_nm_per_rad,
+            ki: cfg.ki_nm_per_rad_s,
+            kd: cfg.kd_nm_s_per_rad,
+            i_lim: cfg.integral_limit_nm,
+            ..lin
+        };
+        Self {
+            cfg: cfg.clone(),
+            mode: ServoMode::Free,
+            lin,
+            rot,
+            roll_center_rad: 0.0,
+            imp: ImpedanceRenderer::new(cfg),
+            synced: false,
+        }
+    }
+
+    /// Current mode.
+    pub fn mode(&self) -> ServoMode {
+        self.mode
+    }
+
+    /// Switch mode; the model state is re-synchronised bumplessly at the next update.
+    pub fn set_mode(&mut self, mode: ServoMode) {
+        if mode != self.mode {
+            self.mode = mode;
+            self.synced = false;
+        }
+    }
+
+    /// Re-synchronise the theoretical position to the measurement at the next update (call on
+    /// enable or after a fault reset).
+    pub fn resync(&mut self) {
+        self.synced = false;
+    }
+
+    /// Feed a physics update (used in impedance mode).
+    pub fn set_local_model(&mut self, m: LocalModel) {
+        self.imp.set_model(m);
+    }
+
+    /// The impedance renderer (damping bound, current model).
+    pub fn impedance(&self) -> &ImpedanceRenderer {
+        &self.imp
+    }
+
+    /// Theoretical (model) depth x_t [m] and roll [rad].
+    pub fn theoretical_position(&self) -> (f64, f64) {
+        (self.lin.x_t, self.rot.x_t)
+    }
+
+    /// One servo tick of length `h` [s]: the wrench the rollers should exert on the scope.
+    pub fn update(&mut self, meas: &Measurement, h: f64) -> Wrench {
+        if !self.synced {
+            self.lin.resync(meas.depth_m, meas.v_m_s);
+            self.rot.resync(meas.roll_rad, meas.omega_rad_s);
+            self.roll_center_rad = meas.roll_rad;
+            self.synced = true;
+        }
+        let zeta = self.cfg.elastic_damping_ratio;
+        let (env_l, env_r) = match self.mode {
+            ServoMode::Impedance => return self.imp.render(meas),
+            ServoMode::Free => (Env::None, Env::None),
+            ServoMode::Elastic(p) => {
+                let bl = 2.0 * zeta * (p.stiffness_n_per_m * self.lin.m).sqrt();
+                let br = 2.0 * zeta * (p.roll_stiffness_nm_per_rad * self.rot.m).sqrt();
+                (
+                    Env::Wall { x_c: p.contact_depth_m, k: p.stiffness_n_per_m, b: bl },
+                    if p.roll_stiffness_nm_per_rad > 0.0 {
+                        Env::Spring { x_c: self.roll_center_rad, k: p.roll_stiffness_nm_per_rad, b: br }
+                    } else {
+                        Env::None
+                    },
+                )
+            }
+        };
+        Wrench {
+            force_n: self.lin.step(h, meas.load.force_n, meas.depth_m, meas.v_m_s, env_l),
+            torque_nm: self.rot.step(h, meas.load.torque_nm, meas.roll_rad, meas.omega_rad_s, env_r),
+        }
+    }
+}
+
+/// Wrench command → motor voltages, through the statics of [`Kinematics`] and the quasi-static
+/// motor law V = R·τ/k_t + k_e·ω_m (back-EMF compensated with the motor speed implied by the
+/// measured scope rates, assuming no slip).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Actuation {
+    kin: Kinematics,
+    motors: [MotorConfig; 2],
+}
+
+impl Actuation {
+    /// From the rig configuration.
+    pub fn new(cfg: &RigConfig) -> Self {
+        Self { kin: Kinematics::new(cfg), motors: [cfg.motors.linear.clone(), cfg.motors.rotary.clone()] }
+    }
+
+    /// Voltages [linear, rotary] [V], clamped to the supply.
+    pub fn voltages(&self, cmd: Wrench, rates: ScopeRates) -> [f64; 2] {
+        let tau = self.kin.motor_torques_from_wrench(cmd);
+        let wm = self.kin.motor_speeds(rates);
+        [0, 1].map(|i| {
+            DcMotor::clamp_voltage(&self.motors[i], DcMotor::voltage_for_torque(&self.motors[i], tau[i], wm[i]))
+        })
+    }
+}
