@@ -1,1 +1,42 @@
-//! placeholder
+//! # ves-fmi-export: the generic FMI 2.0 export layer
+//!
+//! Every FMU of the project is a `cdylib` that implements [`FmuModel`] for its model type and
+//! invokes [`export_fmi2!`]`(ModelType)` once. That emits all `fmi2*` C symbols of both the
+//! Model Exchange and the Co-Simulation interface (fmpy looks up every one of them).
+//!
+//! Architecture, outside in:
+//! - [`export_fmi2!`] — `#[no_mangle] extern "C"` shims with the exact C names, signature-checked
+//!   at compile time against the `fmi-sys` (bindgen of the official headers) function types.
+//! - [`ffi`] — the **only** module with `unsafe`: pointer/array checks (`n == 0` accepts NULL),
+//!   `fmi2Boolean` as C int, strings owned by the instance, FMU-state boxes, the importer's
+//!   variadic logger called with a constant `"%s"` format, `catch_unwind` on every call
+//!   (panic → `fmi2Fatal`), one `Mutex` per instance (no globals, instances independent).
+//! - [`core`] — safe and generic: the FMI 2.0 state machine (Reference-FMUs masks; an illegal
+//!   call logs `illegal call sequence: <function> in state <state>` and returns `fmi2Error`),
+//!   GUID/interface checks, variable lookup and "settable now?" rules from the one variable
+//!   table, NaN/inf/min/max rejection of inputs, CS time and stop-time enforcement, Discard /
+//!   terminate status, versioned FMU-state (de)serialisation.
+//! - [`FmuModel`] — what a model implements: plain Rust, no pointers, no FMI modes.
+//! - Helpers: [`logger`] (categories, `fmi2SetDebugLogging`), [`uri`] (resource location →
+//!   path), [`state`] (versioned byte format for model states), [`guid`] (table hash).
+//!
+//! Panics are caught only with `panic = "unwind"` (the default); do not build FMUs with
+//! `panic = "abort"`.
+#![deny(unsafe_code)]
+
+pub mod core;
+mod export;
+pub mod ffi;
+pub mod guid;
+pub mod logger;
+pub mod model;
+pub mod state;
+pub mod uri;
+
+pub use crate::core::{Func, Instance, Mode};
+pub use crate::logger::{Category, LogSink, Logger, Status, LOG_CATEGORIES};
+pub use crate::model::{
+    Capabilities, EventInfo, FmuKind, FmuModel, InstantiateContext, ModelError, Severity,
+    StepEvent, StepResult,
+};
+pub use ves_modeldescription::table::{Causality, Initial, VarSpec, VarType, Variability};
