@@ -317,6 +317,12 @@ pub struct ServoConfig {
     pub kd_n_s_per_m: f64,
     /// Anti-windup limit of the integral term [N]. Default 15.
     pub integral_limit_n: f64,
+    /// The position error fed to the PID is clamped to ±this [m]. Default 1e-3.
+    pub max_position_error_m: f64,
+    /// The roll error fed to the PID is clamped to ±this [rad]. Default 0.05.
+    pub max_roll_error_rad: f64,
+    /// PID output limit as a fraction of the static roller traction. Default 0.9.
+    pub traction_fraction: f64,
     /// Roll-loop proportional gain [N·m/rad]. Default 2.
     pub kp_nm_per_rad: f64,
     /// Roll-loop integral gain [N·m/(rad·s)]. Default 20.
@@ -329,9 +335,11 @@ pub struct ServoConfig {
     pub velocity_filter_hz: f64,
     /// Cut-off of the first-order filter on the measured force and torque [Hz]. Default 200.
     pub force_filter_hz: f64,
-    /// Elastic mode: damping ratio of the virtual wall (Kelvin–Voigt, eq. 8 of the paper),
-    /// relative to the virtual mass. 1 makes the scope return to the contact point without
-    /// overshooting into free space. Default 1.0.
+    /// Elastic mode: damping ratio ζ of the virtual wall (Kelvin–Voigt, eq. 8 of the paper),
+    /// b_c = 2ζ·√(k·m_v). The measured load also contains the scope's own inertia, which adds
+    /// to m_v during the return; ζ = 1.5 keeps the return over-damped for a scope mass up to
+    /// 1.25·m_v, so the scope creeps back to the contact depth instead of crossing it with
+    /// speed and coasting on in free space. Default 1.5.
     pub elastic_damping_ratio: f64,
     /// Impedance mode: rendered damping = margin × passivity bound (K·T/2 + |B|). Default 1.5.
     pub passivity_margin: f64,
@@ -353,13 +361,16 @@ impl Default for ServoConfig {
             ki_n_per_m_s: 60_000.0,
             kd_n_s_per_m: 60.0,
             integral_limit_n: 15.0,
+            max_position_error_m: 1e-3,
+            max_roll_error_rad: 0.05,
+            traction_fraction: 0.9,
             kp_nm_per_rad: 2.0,
             ki_nm_per_rad_s: 20.0,
             kd_nm_s_per_rad: 0.02,
             integral_limit_nm: 0.1,
             velocity_filter_hz: 40.0,
             force_filter_hz: 200.0,
-            elastic_damping_ratio: 1.0,
+            elastic_damping_ratio: 1.5,
             passivity_margin: 1.5,
             min_damping_n_s_per_m: 0.5,
             min_roll_damping_nm_s_per_rad: 1e-3,
@@ -587,6 +598,9 @@ impl RigConfig {
         within("servo.ki_n_per_m_s", v.ki_n_per_m_s, 0.0, 1e9)?;
         within("servo.kd_n_s_per_m", v.kd_n_s_per_m, 0.0, 1e5)?;
         within("servo.integral_limit_n", v.integral_limit_n, 0.0, 1e3)?;
+        positive("servo.max_position_error_m", v.max_position_error_m, 0.1)?;
+        positive("servo.max_roll_error_rad", v.max_roll_error_rad, 1.0)?;
+        within("servo.traction_fraction", v.traction_fraction, 0.05, 1.0)?;
         within("servo.kp_nm_per_rad", v.kp_nm_per_rad, 0.0, 1e4)?;
         within("servo.ki_nm_per_rad_s", v.ki_nm_per_rad_s, 0.0, 1e6)?;
         within("servo.kd_nm_s_per_rad", v.kd_nm_s_per_rad, 0.0, 1e2)?;

@@ -74,7 +74,7 @@ impl HostController {
             calib: ForceCalibration::new(&cfg.force_sensor),
             vel: [VelocityEstimator::new(cfg.servo.velocity_filter_hz, dt); 2],
             load_filter: [LowPass::new(cfg.servo.force_filter_hz, dt); 2],
-            servo: Servo::new(&cfg.servo),
+            servo: Servo::new(cfg),
             actuation: Actuation::new(cfg),
             safety: SafetySupervisor::new(&cfg.safety),
             zero_counts: [0; 2],

@@ -10,16 +10,19 @@
 //!
 //! ```text
 //!     m_v·ẍ_t + b_v·ẋ_t + F_env(x_t, ẋ_t) = F                      (admittance model)
-//!     F_cmd = K_p·(x_t − x) + K_i·∫(x_t − x) dt + K_d·(ẋ_t − ẋ)     (PID position loop)
+//!     F_cmd = K_p·e + K_i·∫e dt + K_d·(ẋ_t − ẋ),  e = x_t − x      (PID position loop)
 //!     V     = R·τ/k_t + k_e·ω_m,   τ = Jᵀ⁻¹·F_cmd                   (actuation, see [`Actuation`])
 //! ```
 //!
-//! integrated with implicit Euler at the servo rate. **Free mode**: F_env = 0, so the scope
+//! integrated with implicit Euler at the servo rate. The error e is clamped to
+//! `max_position_error_m`, the output to a fraction of the rollers' static traction, and the
+//! integral is held while the output saturates (anti-windup), so that after the rollers slip
+//! the scope is brought back gently instead of at full force. **Free mode**: F_env = 0, so the scope
 //! follows the hand and the reactive force stays at b_v·v + m_v·a ≈ 0. **Elastic mode**: a
-//! one-sided Kelvin–Voigt wall beyond the contact depth x_c, `F_env = k·(x_t − x_c) + b_c·ẋ_t`
-//! (never pulling) with b_c = 2ζ√(k·m_v): in equilibrium `F = k·(x − x_c)`, and after the hand
+//! Kelvin–Voigt wall acting beyond the contact depth x_c only, `F_env = k·(x_t − x_c) + b_c·ẋ_t`
+//! with b_c = 2ζ√(k·m_v): in equilibrium `F = k·(x − x_c)`, and after the hand
 //! lets go the model relaxes to x_c and the servo drives the scope back to where contact began
-//! (ζ = 1 avoids an overshoot into free space). Roll works the same way with its own gains.
+//! (an over-damped wall, ζ ≥ 1 counting the scope mass, avoids crossing x_c with speed and coasting on in free space). Roll works the same way with its own gains.
 //!
 //! **Impedance mode** renders a force computed by the endoscope model directly on the motors:
 //! `F_cmd = F0 + ∂F/∂x·(x − x0) + ∂F/∂θ·(θ − θ0) − (B + b)·ẋ_f`, where the local linear model
@@ -261,7 +264,7 @@ pub enum ServoMode {
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Env {
     None,
-    /// One-sided wall at `x_c` (resists x > x_c only).
+    /// Wall at `x_c`: a Kelvin–Voigt element acting while x > x_c only.
     Wall { x_c: f64, k: f64, b: f64 },
     /// Two-sided spring about `x_c`.
     Spring { x_c: f64, k: f64, b: f64 },
@@ -270,6 +273,8 @@ enum Env {
 /// One axis of the admittance (model) + PID position servo.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct AdmittanceAxis {
+    e_max: f64,
+    u_max: f64,
     m: f64,
     b: f64,
     kp: f64,
@@ -297,20 +302,33 @@ impl AdmittanceAxis {
             Env::None => solve(0.0, 0.0, 0.0),
             Env::Spring { x_c, k, b } => solve(k, b, x_c),
             Env::Wall { x_c, k, b } => {
-                let vc = solve(k, b, x_c);
-                let xn = self.x_t + h * vc;
-                if xn > x_c && k * (xn - x_c) + b * vc > 0.0 {
-                    vc
+                // In contact while the model is beyond the contact depth. The Kelvin–Voigt force
+                // may turn slightly negative during a fast release (viscous drag of the tissue):
+                // that is what brings the scope to rest at x_c instead of letting it coast on.
+                if self.x_t > x_c {
+                    solve(k, b, x_c)
                 } else {
-                    solve(0.0, 0.0, 0.0)
+                    let vf = solve(0.0, 0.0, 0.0);
+                    if self.x_t + h * vf > x_c {
+                        solve(k, b, x_c)
+                    } else {
+                        vf
+                    }
                 }
             }
         };
         self.v_t = v_new;
         self.x_t += h * v_new;
-        let e = self.x_t - x;
-        self.integ = (self.integ + self.ki * e * h).clamp(-self.i_lim, self.i_lim);
-        self.kp * e + self.integ + self.kd * (self.v_t - v)
+        // Error clamp: after roller slip the scope can be far from the model; a clamped error
+        // brings it back at about u_max/K_d instead of slamming it at full force.
+        let e = (self.x_t - x).clamp(-self.e_max, self.e_max);
+        let u = self.kp * e + self.integ + self.kd * (self.v_t - v);
+        // Conditional integration (anti-windup): hold the integral while the output saturates
+        // in the direction the error would push it further.
+        if u.abs() < self.u_max || u.signum() != e.signum() {
+            self.integ = (self.integ + self.ki * e * h).clamp(-self.i_lim, self.i_lim);
+        }
+        (self.kp * e + self.integ + self.kd * (self.v_t - v)).clamp(-self.u_max, self.u_max)
     }
 }
 
@@ -392,12 +410,23 @@ pub struct Servo {
     roll_center_rad: f64,
     imp: ImpedanceRenderer,
     synced: bool,
+    traction_limit: Wrench,
 }
 
 impl Servo {
-    /// A servo in free mode.
-    pub fn new(cfg: &ServoConfig) -> Self {
+    /// A servo in free mode. The position-loop output is limited to `traction_fraction` of the
+    /// rollers' static traction (thrust 2·cos α·μ_s·N, torque 2·sin α·r_s·μ_s·N) so the motors
+    /// themselves never break the rollers loose.
+    pub fn new(rig: &RigConfig) -> Self {
+        let cfg = &rig.servo;
+        let r = &rig.rollers;
+        let a = r.axis_angle_deg.to_radians();
+        let traction = 2.0 * r.static_friction_coeff * r.preload_n;
+        let f_lim = (cfg.traction_fraction * traction * a.cos()).max(1e-3);
+        let t_lim = (cfg.traction_fraction * traction * a.sin() * rig.scope.radius_m()).max(1e-6);
         let lin = AdmittanceAxis {
+            e_max: cfg.max_position_error_m,
+            u_max: f_lim,
             m: cfg.virtual_mass_kg,
             b: cfg.virtual_damping_n_s_per_m,
             kp: cfg.kp_n_per_m,
@@ -409,6 +438,8 @@ impl Servo {
             integ: 0.0,
         };
         let rot = AdmittanceAxis {
+            e_max: cfg.max_roll_error_rad,
+            u_max: t_lim,
             m: cfg.virtual_roll_inertia_kg_m2,
             b: cfg.virtual_roll_damping_nm_s_per_rad,
             kp: cfg.kp_nm_per_rad,
@@ -425,7 +456,13 @@ impl Servo {
             roll_center_rad: 0.0,
             imp: ImpedanceRenderer::new(cfg),
             synced: false,
+            traction_limit: Wrench { force_n: f_lim, torque_nm: t_lim },
         }
+    }
+
+    /// Output limit of the position loop [N, N·m] (fraction of the static roller traction).
+    pub fn traction_limit(&self) -> Wrench {
+        self.traction_limit
     }
 
     /// Current mode.
