@@ -1139,3 +1139,113 @@ impl<M: FmuModel> Instance<M> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn var(c: Causality, v: Variability, initial: Option<Initial>) -> VarSpec {
+        VarSpec {
+            name: "v".into(),
+            value_reference: 0,
+            causality: c,
+            variability: v,
+            initial,
+            ty: VarType::Boolean { start: None },
+            description: String::new(),
+            dependencies: None,
+        }
+    }
+
+    #[test]
+    fn settable_rules() {
+        use Causality::*;
+        use Mode::*;
+        use Variability::*;
+        let fixed = var(Parameter, Fixed, None);
+        let tunable = var(Parameter, Tunable, None);
+        let input = var(Input, Continuous, None);
+        let dinput = var(Input, Discrete, None);
+        let state = var(Local, Continuous, Some(Initial::Exact));
+        let approx = var(Output, Continuous, Some(Initial::Approx));
+        let output = var(Output, Continuous, None);
+        let constant = var(Output, Constant, None);
+        for (v, modes) in [
+            (&fixed, vec![Instantiated, InitializationMode]),
+            (
+                &tunable,
+                vec![Instantiated, InitializationMode, EventMode, StepComplete],
+            ),
+            (
+                &input,
+                vec![
+                    Instantiated,
+                    InitializationMode,
+                    EventMode,
+                    StepComplete,
+                    ContinuousTimeMode,
+                ],
+            ),
+            (
+                &dinput,
+                vec![Instantiated, InitializationMode, EventMode, StepComplete],
+            ),
+            (&state, vec![Instantiated, InitializationMode]),
+            (&approx, vec![Instantiated]),
+            (&output, vec![]),
+            (&constant, vec![]),
+        ] {
+            for m in Mode::ALL {
+                assert_eq!(settable(v, m), modes.contains(&m), "{v:?} in {m:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn masks_follow_reference_fmus() {
+        assert!(Func::DoStep.allowed_in(Mode::StepComplete));
+        assert!(!Func::DoStep.allowed_in(Mode::StepFailed));
+        assert!(Func::Terminate.allowed_in(Mode::StepFailed));
+        assert!(!Func::Terminate.allowed_in(Mode::Error));
+        assert!(Func::Reset.allowed_in(Mode::Error));
+        for f in [
+            Func::Reset,
+            Func::GetReal,
+            Func::SetFMUstate,
+            Func::SetDebugLogging,
+        ] {
+            assert!(!f.allowed_in(Mode::Fatal), "{f:?}");
+        }
+        assert!(Func::GetNominalsOfContinuousStates.allowed_in(Mode::Instantiated));
+        assert!(!Func::GetDerivatives.allowed_in(Mode::InitializationMode));
+        assert!(!Func::SetInteger.allowed_in(Mode::ContinuousTimeMode));
+        assert!(Func::SetReal.allowed_in(Mode::ContinuousTimeMode));
+        assert!(!Func::CancelStep.allowed_in(Mode::StepComplete));
+        assert_eq!(Func::GetRealStatus.interface(), Some(FmuKind::CoSimulation));
+        assert_eq!(Func::SetTime.interface(), Some(FmuKind::ModelExchange));
+        assert_eq!(Func::GetReal.interface(), None);
+    }
+
+    #[test]
+    fn default_initial() {
+        use Causality::*;
+        use Variability::*;
+        assert_eq!(
+            effective_initial(&var(Parameter, Fixed, None)),
+            Some(Initial::Exact)
+        );
+        assert_eq!(effective_initial(&var(Input, Continuous, None)), None);
+        assert_eq!(
+            effective_initial(&var(Output, Continuous, None)),
+            Some(Initial::Calculated)
+        );
+        assert_eq!(
+            effective_initial(&var(Local, Constant, None)),
+            Some(Initial::Exact)
+        );
+        assert_eq!(
+            effective_initial(&var(CalculatedParameter, Fixed, None)),
+            Some(Initial::Calculated)
+        );
+    }
+}
