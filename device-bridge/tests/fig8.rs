@@ -69,6 +69,8 @@ fn fig8b_elastic_mode_is_linear_and_returns() {
 fn fig8b_elastic_mode_diverges_with_low_preload_slip() {
     let mut cfg = RigConfig::default();
     cfg.rollers.preload_n = 4.5;
+    // As in the paper's untuned servo: the position loop may use the full static traction.
+    cfg.servo.traction_fraction = 1.0;
     let p = ElasticModeParams { config: cfg, ..ElasticModeParams::default() };
     let curves = fig8::elastic_mode(&p).unwrap();
     fig8::write_elastic_csv(&out_dir().join("elastic_mode_slip.csv"), &curves).unwrap();
