@@ -1,7 +1,9 @@
 //! A stable GUID derived from the variable table.
 //!
-//! Local stand-in until `ves-modeldescription` provides its own GUID function: models should
-//! switch to that one so that the XML writer and the binary share one implementation. The hash
+//! Local stand-in, written before `ves-modeldescription` had a GUID. Real FMUs should return
+//! `ves_modeldescription::ModelDescription::from_table(&meta, vars)?.guid()` (cached in a
+//! `OnceLock`) from [`crate::FmuModel::guid`], so that the XML and the binary share one
+//! implementation; this hash is kept for test fixtures that have no `FmuMeta`. The hash
 //! covers every field of every row (names, value references, causality, variability, initial,
 //! type, start/min/max/nominal as exact bit patterns, units, descriptions, dependencies), so any
 //! change of the table changes the GUID; it does not depend on the Rust version or platform.
