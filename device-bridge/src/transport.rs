@@ -32,7 +32,7 @@ pub struct UdpTransport {
     socket: UdpSocket,
     peer: Option<SocketAddr>,
     last_source: Option<SocketAddr>,
-    timeout: Option<Duration>,
+    nonblocking: bool,
 }
 
 fn resolve(addr: &str) -> Result<SocketAddr> {
@@ -46,7 +46,7 @@ impl UdpTransport {
     /// Listen on `addr` ("127.0.0.1:0" picks an ephemeral port); no peer yet.
     pub fn bind(addr: &str) -> Result<Self> {
         let socket = UdpSocket::bind(resolve(addr)?)?;
-        Ok(Self { socket, peer: None, last_source: None, timeout: None })
+        Ok(Self { socket, peer: None, last_source: None, nonblocking: false })
     }
 
     /// Bind an ephemeral local port on the same family as `peer` and send to `peer`.
@@ -55,7 +55,7 @@ impl UdpTransport {
         let local = if peer.is_ipv4() { "0.0.0.0:0" } else { "[::]:0" };
         let socket = UdpSocket::bind(local)?;
         socket.connect(peer)?;
-        Ok(Self { socket, peer: Some(peer), last_source: None, timeout: None })
+        Ok(Self { socket, peer: Some(peer), last_source: None, nonblocking: false })
     }
 
     /// Local address (to learn the ephemeral port).
@@ -94,26 +94,35 @@ impl Transport for UdpTransport {
     }
 
     fn recv_into(&mut self, buf: &mut [u8], timeout: Duration) -> Result<Option<usize>> {
-        let want = if timeout.is_zero() { None } else { Some(timeout) };
-        if want != self.timeout {
-            self.socket.set_nonblocking(want.is_none())?;
-            if want.is_some() {
-                self.socket.set_read_timeout(want)?;
-            }
-            self.timeout = want;
+        // SO_RCVTIMEO is rounded up to the kernel tick (4–10 ms), far too coarse for a 1 kHz
+        // loop: poll the non-blocking socket and sleep in short high-resolution slices instead.
+        if !self.nonblocking {
+            self.socket.set_nonblocking(true)?;
+            self.nonblocking = true;
         }
-        match self.socket.recv_from(buf) {
-            Ok((n, from)) => {
-                self.last_source = Some(from);
-                Ok(Some(n))
+        let deadline = Instant::now() + timeout;
+        loop {
+            match self.socket.recv_from(buf) {
+                Ok((n, from)) => {
+                    self.last_source = Some(from);
+                    return Ok(Some(n));
+                }
+                Err(e) if e.kind() == ErrorKind::WouldBlock => {}
+                // ICMP port unreachable from an earlier send: not a receive error.
+                Err(e) if matches!(e.kind(), ErrorKind::ConnectionRefused | ErrorKind::Interrupted) => {}
+                Err(e) => return Err(e.into()),
             }
-            Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => Ok(None),
-            // ICMP port unreachable from an earlier send: not a receive error.
-            Err(e) if e.kind() == ErrorKind::ConnectionRefused => Ok(None),
-            Err(e) => Err(e.into()),
+            let now = Instant::now();
+            if now >= deadline {
+                return Ok(None);
+            }
+            std::thread::sleep((deadline - now).min(POLL_SLICE));
         }
     }
 }
+
+/// Sleep slice of the UDP receive poll loop.
+const POLL_SLICE: Duration = Duration::from_micros(100);
 
 /// Serial-line transport: SLIP (RFC 1055) framing over a raw byte stream.
 ///
