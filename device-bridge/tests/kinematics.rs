@@ -180,3 +180,38 @@ proptest! {
         prop_assert!(rel(rb.omega_rad_s, r.omega_rad_s) <= 1e-12 || r.omega_rad_s == 0.0);
     }
 }
+
+/// Coulomb stick/slip at the rollers: both motors locked, hand force below the static
+/// capacity 2·cos α·μ_s·N (25.46 N with defaults) sticks; above it the linear-unit rollers
+/// slip and transmit the kinetic force 2·cos α·μ_k·N (19.80 N). Tolerance 1e-6 relative.
+#[test]
+fn roller_stick_slip_with_locked_motors() {
+    let cfg = RigConfig::default();
+    let c45 = std::f64::consts::FRAC_1_SQRT_2;
+    let f_static = 2.0 * c45 * cfg.rollers.static_friction_coeff * cfg.rollers.preload_n;
+    let f_kinetic = 2.0 * c45 * cfg.rollers.kinetic_friction_coeff * cfg.rollers.preload_n;
+    let mut rig = Rig::new(&cfg).unwrap();
+    rig.lock_motor(Unit::Linear, true);
+    rig.lock_motor(Unit::Rotary, true);
+    let out = rig.step(1e-3, [0.0, 0.0], HandInput::Force { force_n: 0.95 * f_static, torque_nm: 0.0 });
+    assert!(out.slipping.iter().all(|s| !s));
+    assert!(out.scope.v_m_s.abs() < 1e-9);
+    assert!(rel(out.roller_wrench.force_n, -0.95 * f_static) < 1e-6);
+    let mut out = out;
+    for _ in 0..20 {
+        out = rig.step(1e-3, [0.0, 0.0], HandInput::Force { force_n: 1.2 * f_static, torque_nm: 0.0 });
+    }
+    assert!(out.slipping[0] && out.slipping[1], "linear rollers slip: {:?}", out.slipping);
+    assert!(!out.slipping[2] && !out.slipping[3], "rotary rollers roll (differential)");
+    assert!(out.slip_velocity_m_s[0] > 0.0);
+    // The linear unit transmits exactly the kinetic force; the rotary unit adds only the
+    // inertia of its counter-rotating rollers (J_r·(cos α/ρ)²·2 ≈ 8.9 g equivalent mass).
+    let w = out.linear_unit_wrench.force_n;
+    assert!(rel(w, -f_kinetic) < 1e-6, "{w} vs {}", -f_kinetic);
+    // Hand lets go: kinetic friction decelerates the scope, then it sticks again.
+    for _ in 0..200 {
+        out = rig.step(1e-3, [0.0, 0.0], HandInput::RELEASED);
+    }
+    assert!(out.slipping.iter().all(|s| !s));
+    assert!(out.scope.v_m_s.abs() < 1e-9);
+}
