@@ -17,9 +17,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{range_err, BridgeError, Result};
 
-/// Scope diameters the roller spacing can be adjusted to [m] (paper §3.5): endoscopes.
+/// Scope diameters the roller spacing can be adjusted to \[m\] (paper §3.5): endoscopes.
 pub const ENDOSCOPE_DIAMETER_RANGE_M: (f64, f64) = (0.008, 0.024);
-/// Scope diameters reachable "with a little improvement" [m] (paper §3.5): catheters.
+/// Scope diameters reachable "with a little improvement" \[m\] (paper §3.5): catheters.
 pub const CATHETER_DIAMETER_RANGE_M: (f64, f64) = (0.002, 0.003);
 
 /// The complete rig description. See the module docs for the file format.
@@ -52,16 +52,16 @@ pub struct RigConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ScopeConfig {
-    /// Outer diameter [m]. Allowed 0.008–0.024 (endoscopes) or 0.002–0.003 (catheters).
+    /// Outer diameter \[m\]. Allowed 0.008–0.024 (endoscopes) or 0.002–0.003 (catheters).
     /// Default 0.012 (a typical adult colonoscope, 11–13 mm).
     pub diameter_m: f64,
-    /// Lumped translating mass of the shaft between hand and rollers [kg]. Default 0.15.
+    /// Lumped translating mass of the shaft between hand and rollers \[kg\]. Default 0.15.
     pub mass_kg: f64,
-    /// Lumped roll inertia about the scope axis [kg·m²]. Default 1e-5.
+    /// Lumped roll inertia about the scope axis \[kg·m²\]. Default 1e-5.
     pub roll_inertia_kg_m2: f64,
-    /// Viscous drag of the insertion hole on translation [N·s/m]. Default 0.
+    /// Viscous drag of the insertion hole on translation \[N·s/m\]. Default 0.
     pub insertion_damping_n_s_per_m: f64,
-    /// Viscous drag of the insertion hole on roll [N·m·s/rad]. Default 0.
+    /// Viscous drag of the insertion hole on roll \[N·m·s/rad\]. Default 0.
     pub roll_damping_nm_s_per_rad: f64,
 }
 
@@ -78,7 +78,7 @@ impl Default for ScopeConfig {
 }
 
 impl ScopeConfig {
-    /// Scope radius r_s [m].
+    /// Scope radius r_s \[m\].
     pub fn radius_m(&self) -> f64 {
         0.5 * self.diameter_m
     }
@@ -88,13 +88,13 @@ impl ScopeConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RollerConfig {
-    /// Roller radius ρ [m]. Default 0.015.
+    /// Roller radius ρ \[m\]. Default 0.015.
     pub radius_m: f64,
-    /// Inertia of one roller with its shaft up to the differential [kg·m²]. Default 2e-6.
+    /// Inertia of one roller with its shaft up to the differential \[kg·m²\]. Default 2e-6.
     pub inertia_kg_m2: f64,
-    /// Angle between each roller's rolling direction and the scope axis [deg]. Default 45.
+    /// Angle between each roller's rolling direction and the scope axis \[deg\]. Default 45.
     pub axis_angle_deg: f64,
-    /// Normal force (preload) each roller presses on the scope with [N]. Default 20.
+    /// Normal force (preload) each roller presses on the scope with \[N\]. Default 20.
     pub preload_n: f64,
     /// Static (stick) friction coefficient μ_s roller–scope along the rolling direction. Default 0.9.
     pub static_friction_coeff: f64,
@@ -103,7 +103,7 @@ pub struct RollerConfig {
     /// Coulomb coefficient for sliding along the roller axis. 0 (default) models rollers whose
     /// axial direction carries no force (the "frictionless case" of the paper's argument).
     pub axial_friction_coeff: f64,
-    /// A slipping roller re-sticks when its slip speed falls below this [m/s]. Default 1e-4.
+    /// A slipping roller re-sticks when its slip speed falls below this \[m/s\]. Default 1e-4.
     pub stick_velocity_m_s: f64,
 }
 
@@ -148,23 +148,23 @@ impl Default for MotorsConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct MotorConfig {
-    /// Armature resistance R [Ω]. Default 2.0.
+    /// Armature resistance R \[Ω\]. Default 2.0.
     pub resistance_ohm: f64,
-    /// Armature inductance L [H]; 0 makes the current algebraic. Default 2e-4.
+    /// Armature inductance L \[H\]; 0 makes the current algebraic. Default 2e-4.
     pub inductance_h: f64,
-    /// Torque constant k_t [N·m/A]. Default 0.025.
+    /// Torque constant k_t \[N·m/A\]. Default 0.025.
     pub torque_constant_nm_per_a: f64,
-    /// Back-EMF constant k_e [V·s/rad] (equal to k_t in SI for an ideal motor). Default 0.025.
+    /// Back-EMF constant k_e \[V·s/rad\] (equal to k_t in SI for an ideal motor). Default 0.025.
     pub back_emf_v_s_per_rad: f64,
-    /// Rotor inertia at the motor shaft [kg·m²]. Default 1.1e-6.
+    /// Rotor inertia at the motor shaft \[kg·m²\]. Default 1.1e-6.
     pub rotor_inertia_kg_m2: f64,
-    /// Viscous friction at the motor shaft [N·m·s/rad]. Default 1e-6.
+    /// Viscous friction at the motor shaft \[N·m·s/rad\]. Default 1e-6.
     pub viscous_friction_nm_s_per_rad: f64,
-    /// Coulomb friction at the motor shaft [N·m]. Default 2e-3.
+    /// Coulomb friction at the motor shaft \[N·m\]. Default 2e-3.
     pub coulomb_friction_nm: f64,
     /// Reduction N from motor shaft to differential carrier (ω_motor = N·ω_carrier). Default 4.
     pub gear_ratio: f64,
-    /// Supply limit; commands are clamped to ±this [V]. Default 24.
+    /// Supply limit; commands are clamped to ±this \[V\]. Default 24.
     pub max_voltage_v: f64,
 }
 
@@ -190,11 +190,11 @@ impl Default for MotorConfig {
 pub struct EncoderConfig {
     /// Counts per wheel revolution of the insertion encoder (after quadrature). Default 10000.
     pub insertion_counts_per_rev: u32,
-    /// Radius of the insertion measuring wheel rolling along the scope [m]. Default 0.008.
+    /// Radius of the insertion measuring wheel rolling along the scope \[m\]. Default 0.008.
     pub insertion_wheel_radius_m: f64,
     /// Counts per wheel revolution of the roll encoder. Default 10000.
     pub roll_counts_per_rev: u32,
-    /// Radius of the roll measuring wheel rolling around the scope circumference [m]. Default 0.008.
+    /// Radius of the roll measuring wheel rolling around the scope circumference \[m\]. Default 0.008.
     pub roll_wheel_radius_m: f64,
 }
 
@@ -216,20 +216,20 @@ impl Default for EncoderConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ForceSensorConfig {
-    /// Calibration matrix C, rows = wrench components [N or N·m per count]. Must be invertible.
+    /// Calibration matrix C, rows = wrench components \[N or N·m per count\]. Must be invertible.
     /// Default diag(1e-3, 1e-3, 1e-3, 1e-4, 1e-4, 1e-4): 1 mN and 0.1 mN·m per count.
     pub calibration: [[f64; 6]; 6],
-    /// True zero-load offset of the raw channels [counts] (mechanism weight, bridge imbalance);
+    /// True zero-load offset of the raw channels \[counts\] (mechanism weight, bridge imbalance);
     /// simulated by the virtual rig and removed on the host by taring. Default
-    /// [120, −80, 2500, 10, −20, 5].
+    /// \[120, −80, 2500, 10, −20, 5\].
     pub offset_counts: [f64; 6],
-    /// Standard deviation of the Gaussian noise on each raw channel [counts]. Default 10 each.
+    /// Standard deviation of the Gaussian noise on each raw channel \[counts\]. Default 10 each.
     pub noise_std_counts: [f64; 6],
     /// Seed of the sensor's deterministic noise generator. Default 0x5EED.
     pub noise_seed: u64,
-    /// Height of the scope axis above the sensor origin [m]. Default 0.05.
+    /// Height of the scope axis above the sensor origin \[m\]. Default 0.05.
     pub scope_axis_height_m: f64,
-    /// Raw channels saturate at ±this [counts] (24-bit ADC). Default 8388607.
+    /// Raw channels saturate at ±this \[counts\] (24-bit ADC). Default 8388607.
     pub full_scale_counts: i32,
 }
 
@@ -255,13 +255,13 @@ impl Default for ForceSensorConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct HandConfig {
-    /// Axial grip stiffness [N/m]. Default 3000 (a firm grip).
+    /// Axial grip stiffness \[N/m\]. Default 3000 (a firm grip).
     pub stiffness_n_per_m: f64,
-    /// Axial grip damping [N·s/m]. Default 30.
+    /// Axial grip damping \[N·s/m\]. Default 30.
     pub damping_n_s_per_m: f64,
-    /// Roll grip stiffness [N·m/rad]. Default 3.
+    /// Roll grip stiffness \[N·m/rad\]. Default 3.
     pub roll_stiffness_nm_per_rad: f64,
-    /// Roll grip damping [N·m·s/rad]. Default 0.03.
+    /// Roll grip damping \[N·m·s/rad\]. Default 0.03.
     pub roll_damping_nm_s_per_rad: f64,
 }
 
@@ -280,7 +280,7 @@ impl Default for HandConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PlantConfig {
-    /// Largest internal step of the mechanism integrator [s]; `Rig::step` sub-steps. Default 2.5e-4.
+    /// Largest internal step of the mechanism integrator \[s\]; `Rig::step` sub-steps. Default 2.5e-4.
     pub max_step_s: f64,
     /// Projected Gauss–Seidel iterations per step for the friction contacts. Default 60.
     pub solver_iterations: u32,
@@ -299,41 +299,41 @@ impl Default for PlantConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ServoConfig {
-    /// Control rate [Hz]. Default 1000.
+    /// Control rate \[Hz\]. Default 1000.
     pub rate_hz: f64,
-    /// Virtual mass of the theoretical (model) scope in insertion [kg]. Default 0.3.
+    /// Virtual mass of the theoretical (model) scope in insertion \[kg\]. Default 0.3.
     pub virtual_mass_kg: f64,
-    /// Virtual free-space damping in insertion [N·s/m]. Default 0.5.
+    /// Virtual free-space damping in insertion \[N·s/m\]. Default 0.5.
     pub virtual_damping_n_s_per_m: f64,
-    /// Virtual roll inertia [kg·m²]. Default 3e-4.
+    /// Virtual roll inertia \[kg·m²\]. Default 3e-4.
     pub virtual_roll_inertia_kg_m2: f64,
-    /// Virtual free-space roll damping [N·m·s/rad]. Default 2e-3.
+    /// Virtual free-space roll damping \[N·m·s/rad\]. Default 2e-3.
     pub virtual_roll_damping_nm_s_per_rad: f64,
-    /// Position-loop proportional gain [N/m]. Default 6000.
+    /// Position-loop proportional gain \[N/m\]. Default 6000.
     pub kp_n_per_m: f64,
-    /// Position-loop integral gain [N/(m·s)]. Default 60000.
+    /// Position-loop integral gain \[N/(m·s)\]. Default 60000.
     pub ki_n_per_m_s: f64,
-    /// Position-loop derivative gain [N·s/m]. Default 60.
+    /// Position-loop derivative gain \[N·s/m\]. Default 60.
     pub kd_n_s_per_m: f64,
-    /// Anti-windup limit of the integral term [N]. Default 15.
+    /// Anti-windup limit of the integral term \[N\]. Default 15.
     pub integral_limit_n: f64,
-    /// The position error fed to the PID is clamped to ±this [m]. Default 1e-3.
+    /// The position error fed to the PID is clamped to ±this \[m\]. Default 1e-3.
     pub max_position_error_m: f64,
-    /// The roll error fed to the PID is clamped to ±this [rad]. Default 0.05.
+    /// The roll error fed to the PID is clamped to ±this \[rad\]. Default 0.05.
     pub max_roll_error_rad: f64,
     /// PID output limit as a fraction of the static roller traction. Default 0.9.
     pub traction_fraction: f64,
-    /// Roll-loop proportional gain [N·m/rad]. Default 2.
+    /// Roll-loop proportional gain \[N·m/rad\]. Default 2.
     pub kp_nm_per_rad: f64,
-    /// Roll-loop integral gain [N·m/(rad·s)]. Default 20.
+    /// Roll-loop integral gain \[N·m/(rad·s)\]. Default 20.
     pub ki_nm_per_rad_s: f64,
-    /// Roll-loop derivative gain [N·m·s/rad]. Default 0.02.
+    /// Roll-loop derivative gain \[N·m·s/rad\]. Default 0.02.
     pub kd_nm_s_per_rad: f64,
-    /// Anti-windup limit of the roll integral term [N·m]. Default 0.1.
+    /// Anti-windup limit of the roll integral term \[N·m\]. Default 0.1.
     pub integral_limit_nm: f64,
-    /// Cut-off of the first-order filter on encoder-differentiated velocities [Hz]. Default 40.
+    /// Cut-off of the first-order filter on encoder-differentiated velocities \[Hz\]. Default 40.
     pub velocity_filter_hz: f64,
-    /// Cut-off of the first-order filter on the measured force and torque [Hz]. Default 200.
+    /// Cut-off of the first-order filter on the measured force and torque \[Hz\]. Default 200.
     pub force_filter_hz: f64,
     /// Elastic mode: damping ratio ζ of the virtual wall (Kelvin–Voigt, eq. 8 of the paper),
     /// b_c = 2ζ·√(k·m_v). The measured load also contains the scope's own inertia, which adds
@@ -343,9 +343,9 @@ pub struct ServoConfig {
     pub elastic_damping_ratio: f64,
     /// Impedance mode: rendered damping = margin × passivity bound (K·T/2 + |B|). Default 1.5.
     pub passivity_margin: f64,
-    /// Impedance mode: floor of the rendered insertion damping [N·s/m]. Default 0.5.
+    /// Impedance mode: floor of the rendered insertion damping \[N·s/m\]. Default 0.5.
     pub min_damping_n_s_per_m: f64,
-    /// Impedance mode: floor of the rendered roll damping [N·m·s/rad]. Default 1e-3.
+    /// Impedance mode: floor of the rendered roll damping \[N·m·s/rad\]. Default 1e-3.
     pub min_roll_damping_nm_s_per_rad: f64,
 }
 
@@ -382,19 +382,19 @@ impl Default for ServoConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SafetyConfig {
-    /// Commanded thrust is clamped to ±this [N]. Default 20 (perforation ≈ 14–47 N).
+    /// Commanded thrust is clamped to ±this \[N\]. Default 20 (perforation ≈ 14–47 N).
     pub max_force_n: f64,
-    /// Commanded roll torque is clamped to ±this [N·m]. Default 0.5.
+    /// Commanded roll torque is clamped to ±this \[N·m\]. Default 0.5.
     pub max_torque_nm: f64,
-    /// Scope insertion speed above this trips a fault [m/s]. Default 0.5.
+    /// Scope insertion speed above this trips a fault \[m/s\]. Default 0.5.
     pub max_speed_m_s: f64,
-    /// Scope roll rate above this trips a fault [rad/s]. Default 20.
+    /// Scope roll rate above this trips a fault \[rad/s\]. Default 20.
     pub max_roll_rate_rad_s: f64,
-    /// No valid rig frame for longer than this trips the watchdog [s]. Default 0.005.
+    /// No valid rig frame for longer than this trips the watchdog \[s\]. Default 0.005.
     pub rig_frame_timeout_s: f64,
-    /// A local model older than this trips the physics watchdog (impedance mode) [s]. Default 0.05.
+    /// A local model older than this trips the physics watchdog (impedance mode) \[s\]. Default 0.05.
     pub physics_timeout_s: f64,
-    /// On a fault the command ramps linearly to zero over this time [s]; at most one control
+    /// On a fault the command ramps linearly to zero over this time \[s\]; at most one control
     /// period with the defaults. Default 0.001.
     pub fault_ramp_s: f64,
     /// Force-sensor samples averaged for the start-up tare. Default 100.
@@ -420,9 +420,9 @@ impl Default for SafetyConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ProtocolConfig {
-    /// Rate at which the rig sends status frames [Hz]. Default 1000.
+    /// Rate at which the rig sends status frames \[Hz\]. Default 1000.
     pub status_rate_hz: f64,
-    /// Rig-side watchdog: no valid command for this long de-energises the motors [s]. Default 0.02.
+    /// Rig-side watchdog: no valid command for this long de-energises the motors \[s\]. Default 0.02.
     pub command_timeout_s: f64,
 }
 
@@ -451,7 +451,7 @@ fn positive(field: &str, v: f64, hi: f64) -> Result<()> {
     }
 }
 
-/// Validate a scope diameter [m] against the adjustable roller spacing (paper §3.5).
+/// Validate a scope diameter \[m\] against the adjustable roller spacing (paper §3.5).
 pub fn validate_scope_diameter(field: &str, d: f64) -> Result<()> {
     let (elo, ehi) = ENDOSCOPE_DIAMETER_RANGE_M;
     let (clo, chi) = CATHETER_DIAMETER_RANGE_M;
@@ -470,7 +470,8 @@ pub fn validate_scope_diameter(field: &str, d: f64) -> Result<()> {
 impl RigConfig {
     /// Parse a TOML document and validate it.
     pub fn from_toml_str(s: &str) -> Result<Self> {
-        let cfg: RigConfig = toml::from_str(s).map_err(|e| BridgeError::ConfigParse(e.to_string()))?;
+        let cfg: RigConfig =
+            toml::from_str(s).map_err(|e| BridgeError::ConfigParse(e.to_string()))?;
         cfg.validate()?;
         Ok(cfg)
     }
@@ -491,37 +492,78 @@ impl RigConfig {
         validate_scope_diameter("scope.diameter_m", s.diameter_m)?;
         positive("scope.mass_kg", s.mass_kg, 10.0)?;
         positive("scope.roll_inertia_kg_m2", s.roll_inertia_kg_m2, 1.0)?;
-        within("scope.insertion_damping_n_s_per_m", s.insertion_damping_n_s_per_m, 0.0, 1e3)?;
-        within("scope.roll_damping_nm_s_per_rad", s.roll_damping_nm_s_per_rad, 0.0, 10.0)?;
+        within(
+            "scope.insertion_damping_n_s_per_m",
+            s.insertion_damping_n_s_per_m,
+            0.0,
+            1e3,
+        )?;
+        within(
+            "scope.roll_damping_nm_s_per_rad",
+            s.roll_damping_nm_s_per_rad,
+            0.0,
+            10.0,
+        )?;
 
         let r = &self.rollers;
         within("rollers.radius_m", r.radius_m, 0.002, 0.1)?;
         positive("rollers.inertia_kg_m2", r.inertia_kg_m2, 1e-2)?;
         within("rollers.axis_angle_deg", r.axis_angle_deg, 10.0, 80.0)?;
         within("rollers.preload_n", r.preload_n, 0.0, 500.0)?;
-        within("rollers.static_friction_coeff", r.static_friction_coeff, 0.0, 3.0)?;
+        within(
+            "rollers.static_friction_coeff",
+            r.static_friction_coeff,
+            0.0,
+            3.0,
+        )?;
         within(
             "rollers.kinetic_friction_coeff",
             r.kinetic_friction_coeff,
             0.0,
             r.static_friction_coeff,
         )?;
-        within("rollers.axial_friction_coeff", r.axial_friction_coeff, 0.0, 3.0)?;
+        within(
+            "rollers.axial_friction_coeff",
+            r.axial_friction_coeff,
+            0.0,
+            3.0,
+        )?;
         positive("rollers.stick_velocity_m_s", r.stick_velocity_m_s, 0.1)?;
 
-        for (name, m) in [("motors.linear", &self.motors.linear), ("motors.rotary", &self.motors.rotary)] {
+        for (name, m) in [
+            ("motors.linear", &self.motors.linear),
+            ("motors.rotary", &self.motors.rotary),
+        ] {
             positive(&format!("{name}.resistance_ohm"), m.resistance_ohm, 1e3)?;
             within(&format!("{name}.inductance_h"), m.inductance_h, 0.0, 1.0)?;
-            positive(&format!("{name}.torque_constant_nm_per_a"), m.torque_constant_nm_per_a, 10.0)?;
-            within(&format!("{name}.back_emf_v_s_per_rad"), m.back_emf_v_s_per_rad, 0.0, 10.0)?;
-            positive(&format!("{name}.rotor_inertia_kg_m2"), m.rotor_inertia_kg_m2, 1.0)?;
+            positive(
+                &format!("{name}.torque_constant_nm_per_a"),
+                m.torque_constant_nm_per_a,
+                10.0,
+            )?;
+            within(
+                &format!("{name}.back_emf_v_s_per_rad"),
+                m.back_emf_v_s_per_rad,
+                0.0,
+                10.0,
+            )?;
+            positive(
+                &format!("{name}.rotor_inertia_kg_m2"),
+                m.rotor_inertia_kg_m2,
+                1.0,
+            )?;
             within(
                 &format!("{name}.viscous_friction_nm_s_per_rad"),
                 m.viscous_friction_nm_s_per_rad,
                 0.0,
                 1.0,
             )?;
-            within(&format!("{name}.coulomb_friction_nm"), m.coulomb_friction_nm, 0.0, 10.0)?;
+            within(
+                &format!("{name}.coulomb_friction_nm"),
+                m.coulomb_friction_nm,
+                0.0,
+                10.0,
+            )?;
             within(&format!("{name}.gear_ratio"), m.gear_ratio, 0.1, 1000.0)?;
             positive(&format!("{name}.max_voltage_v"), m.max_voltage_v, 100.0)?;
         }
@@ -535,10 +577,24 @@ impl RigConfig {
             ));
         }
         if !(16..=1 << 24).contains(&e.roll_counts_per_rev) {
-            return Err(range_err("encoders.roll_counts_per_rev", e.roll_counts_per_rev, "16 ..= 16777216"));
+            return Err(range_err(
+                "encoders.roll_counts_per_rev",
+                e.roll_counts_per_rev,
+                "16 ..= 16777216",
+            ));
         }
-        within("encoders.insertion_wheel_radius_m", e.insertion_wheel_radius_m, 0.001, 0.1)?;
-        within("encoders.roll_wheel_radius_m", e.roll_wheel_radius_m, 0.001, 0.1)?;
+        within(
+            "encoders.insertion_wheel_radius_m",
+            e.insertion_wheel_radius_m,
+            0.001,
+            0.1,
+        )?;
+        within(
+            "encoders.roll_wheel_radius_m",
+            e.roll_wheel_radius_m,
+            0.001,
+            0.1,
+        )?;
 
         let f = &self.force_sensor;
         for (i, row) in f.calibration.iter().enumerate() {
@@ -560,10 +616,25 @@ impl RigConfig {
             ));
         }
         for i in 0..6 {
-            within(&format!("force_sensor.offset_counts[{i}]"), f.offset_counts[i], -1e7, 1e7)?;
-            within(&format!("force_sensor.noise_std_counts[{i}]"), f.noise_std_counts[i], 0.0, 1e6)?;
+            within(
+                &format!("force_sensor.offset_counts[{i}]"),
+                f.offset_counts[i],
+                -1e7,
+                1e7,
+            )?;
+            within(
+                &format!("force_sensor.noise_std_counts[{i}]"),
+                f.noise_std_counts[i],
+                0.0,
+                1e6,
+            )?;
         }
-        within("force_sensor.scope_axis_height_m", f.scope_axis_height_m, -1.0, 1.0)?;
+        within(
+            "force_sensor.scope_axis_height_m",
+            f.scope_axis_height_m,
+            -1.0,
+            1.0,
+        )?;
         if !(1000..=i32::MAX).contains(&f.full_scale_counts) {
             return Err(range_err(
                 "force_sensor.full_scale_counts",
@@ -575,19 +646,42 @@ impl RigConfig {
         let h = &self.hand;
         within("hand.stiffness_n_per_m", h.stiffness_n_per_m, 0.0, 1e6)?;
         within("hand.damping_n_s_per_m", h.damping_n_s_per_m, 0.0, 1e4)?;
-        within("hand.roll_stiffness_nm_per_rad", h.roll_stiffness_nm_per_rad, 0.0, 1e4)?;
-        within("hand.roll_damping_nm_s_per_rad", h.roll_damping_nm_s_per_rad, 0.0, 1e2)?;
+        within(
+            "hand.roll_stiffness_nm_per_rad",
+            h.roll_stiffness_nm_per_rad,
+            0.0,
+            1e4,
+        )?;
+        within(
+            "hand.roll_damping_nm_s_per_rad",
+            h.roll_damping_nm_s_per_rad,
+            0.0,
+            1e2,
+        )?;
 
         positive("plant.max_step_s", self.plant.max_step_s, 0.01)?;
         if !(1..=10_000).contains(&self.plant.solver_iterations) {
-            return Err(range_err("plant.solver_iterations", self.plant.solver_iterations, "1 ..= 10000"));
+            return Err(range_err(
+                "plant.solver_iterations",
+                self.plant.solver_iterations,
+                "1 ..= 10000",
+            ));
         }
 
         let v = &self.servo;
         within("servo.rate_hz", v.rate_hz, 100.0, 20_000.0)?;
         positive("servo.virtual_mass_kg", v.virtual_mass_kg, 100.0)?;
-        within("servo.virtual_damping_n_s_per_m", v.virtual_damping_n_s_per_m, 0.0, 1e4)?;
-        positive("servo.virtual_roll_inertia_kg_m2", v.virtual_roll_inertia_kg_m2, 10.0)?;
+        within(
+            "servo.virtual_damping_n_s_per_m",
+            v.virtual_damping_n_s_per_m,
+            0.0,
+            1e4,
+        )?;
+        positive(
+            "servo.virtual_roll_inertia_kg_m2",
+            v.virtual_roll_inertia_kg_m2,
+            10.0,
+        )?;
         within(
             "servo.virtual_roll_damping_nm_s_per_rad",
             v.virtual_roll_damping_nm_s_per_rad,
@@ -605,11 +699,31 @@ impl RigConfig {
         within("servo.ki_nm_per_rad_s", v.ki_nm_per_rad_s, 0.0, 1e6)?;
         within("servo.kd_nm_s_per_rad", v.kd_nm_s_per_rad, 0.0, 1e2)?;
         within("servo.integral_limit_nm", v.integral_limit_nm, 0.0, 1e2)?;
-        within("servo.velocity_filter_hz", v.velocity_filter_hz, 1.0, 0.5 * v.rate_hz)?;
-        within("servo.force_filter_hz", v.force_filter_hz, 1.0, 0.5 * v.rate_hz)?;
-        within("servo.elastic_damping_ratio", v.elastic_damping_ratio, 0.0, 10.0)?;
+        within(
+            "servo.velocity_filter_hz",
+            v.velocity_filter_hz,
+            1.0,
+            0.5 * v.rate_hz,
+        )?;
+        within(
+            "servo.force_filter_hz",
+            v.force_filter_hz,
+            1.0,
+            0.5 * v.rate_hz,
+        )?;
+        within(
+            "servo.elastic_damping_ratio",
+            v.elastic_damping_ratio,
+            0.0,
+            10.0,
+        )?;
         within("servo.passivity_margin", v.passivity_margin, 1.0, 100.0)?;
-        within("servo.min_damping_n_s_per_m", v.min_damping_n_s_per_m, 0.0, 1e4)?;
+        within(
+            "servo.min_damping_n_s_per_m",
+            v.min_damping_n_s_per_m,
+            0.0,
+            1e4,
+        )?;
         within(
             "servo.min_roll_damping_nm_s_per_rad",
             v.min_roll_damping_nm_s_per_rad,
@@ -622,11 +736,20 @@ impl RigConfig {
         positive("safety.max_torque_nm", sf.max_torque_nm, 10.0)?;
         positive("safety.max_speed_m_s", sf.max_speed_m_s, 10.0)?;
         positive("safety.max_roll_rate_rad_s", sf.max_roll_rate_rad_s, 1000.0)?;
-        within("safety.rig_frame_timeout_s", sf.rig_frame_timeout_s, 1e-4, 0.1)?;
+        within(
+            "safety.rig_frame_timeout_s",
+            sf.rig_frame_timeout_s,
+            1e-4,
+            0.1,
+        )?;
         within("safety.physics_timeout_s", sf.physics_timeout_s, 1e-4, 1.0)?;
         within("safety.fault_ramp_s", sf.fault_ramp_s, 0.0, 0.05)?;
         if !(1..=100_000).contains(&sf.tare_samples) {
-            return Err(range_err("safety.tare_samples", sf.tare_samples, "1 ..= 100000"));
+            return Err(range_err(
+                "safety.tare_samples",
+                sf.tare_samples,
+                "1 ..= 100000",
+            ));
         }
 
         let p = &self.protocol;

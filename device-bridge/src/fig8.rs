@@ -27,23 +27,23 @@ use crate::virtual_rig::status_from_outputs;
 /// One servo period of the closed loop.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct LoopSample {
-    /// Time [s].
+    /// Time \[s\].
     pub t_s: f64,
-    /// Prescribed hand depth [m] (NaN when the hand is force-driven).
+    /// Prescribed hand depth \[m\] (NaN when the hand is force-driven).
     pub hand_depth_m: f64,
-    /// True scope depth [m].
+    /// True scope depth \[m\].
     pub scope_depth_m: f64,
-    /// Encoder depth seen by the host [m].
+    /// Encoder depth seen by the host \[m\].
     pub measured_depth_m: f64,
-    /// Servo's theoretical depth x_t [m].
+    /// Servo's theoretical depth x_t \[m\].
     pub theoretical_depth_m: f64,
-    /// True force of the hand on the scope [N] (what the trainee feels).
+    /// True force of the hand on the scope \[N\] (what the trainee feels).
     pub hand_force_n: f64,
-    /// Tared, filtered sensor force seen by the host [N].
+    /// Tared, filtered sensor force seen by the host \[N\].
     pub measured_force_n: f64,
-    /// Wrench command after safety [N].
+    /// Wrench command after safety \[N\].
     pub command_force_n: f64,
-    /// Linear-motor voltage [V].
+    /// Linear-motor voltage \[V\].
     pub voltage_v: f64,
     /// Any roller slipping.
     pub slipping: bool,
@@ -73,7 +73,7 @@ impl ClosedLoop {
         })
     }
 
-    /// Servo period [s].
+    /// Servo period \[s\].
     pub fn dt(&self) -> f64 {
         self.dt
     }
@@ -92,8 +92,15 @@ impl ClosedLoop {
     /// One servo period with the given hand input.
     pub fn step(&mut self, hand: HandInput) -> LoopSample {
         let cmd = self.pending;
-        self.rig.set_motor_enabled([cmd.flags & CMD_ENABLE_LINEAR != 0, cmd.flags & CMD_ENABLE_ROTARY != 0]);
-        let out = self.rig.step(self.dt, [cmd.motor_voltage_v[0] as f64, cmd.motor_voltage_v[1] as f64], hand);
+        self.rig.set_motor_enabled([
+            cmd.flags & CMD_ENABLE_LINEAR != 0,
+            cmd.flags & CMD_ENABLE_ROTARY != 0,
+        ]);
+        let out = self.rig.step(
+            self.dt,
+            [cmd.motor_voltage_v[0] as f64, cmd.motor_voltage_v[1] as f64],
+            hand,
+        );
         self.seq = self.seq.wrapping_add(1);
         let st = status_from_outputs(&out, self.seq, 0, 0, cmd.seq);
         self.host.on_status(out.t_s, &st);
@@ -143,19 +150,25 @@ pub fn smooth_move(t: f64, speed: f64, ramp_s: f64, travel: f64) -> (f64, f64) {
 pub struct FreeModeParams {
     /// Rig configuration.
     pub config: RigConfig,
-    /// Cruise speed of the hand [m/s]. Default 0.05.
+    /// Cruise speed of the hand \[m/s\]. Default 0.05.
     pub speed_m_s: f64,
-    /// Distance moved [m]. Default 0.10.
+    /// Distance moved \[m\]. Default 0.10.
     pub travel_m: f64,
-    /// Duration of each cosine velocity ramp [s]. Default 0.3.
+    /// Duration of each cosine velocity ramp \[s\]. Default 0.3.
     pub ramp_s: f64,
-    /// Rest before and after the move [s]. Default 0.3.
+    /// Rest before and after the move \[s\]. Default 0.3.
     pub rest_s: f64,
 }
 
 impl Default for FreeModeParams {
     fn default() -> Self {
-        Self { config: RigConfig::default(), speed_m_s: 0.05, travel_m: 0.10, ramp_s: 0.3, rest_s: 0.3 }
+        Self {
+            config: RigConfig::default(),
+            speed_m_s: 0.05,
+            travel_m: 0.10,
+            ramp_s: 0.3,
+            rest_s: 0.3,
+        }
     }
 }
 
@@ -164,15 +177,15 @@ impl Default for FreeModeParams {
 pub struct FreeModeResult {
     /// All samples after start-up.
     pub samples: Vec<LoopSample>,
-    /// RMS of the true hand force during the move (ramps included) [N].
+    /// RMS of the true hand force during the move (ramps included) \[N\].
     pub rms_hand_force_n: f64,
-    /// RMS of the measured (sensor) force during the move [N].
+    /// RMS of the measured (sensor) force during the move \[N\].
     pub rms_measured_force_n: f64,
-    /// RMS of the true hand force during the constant-speed part only [N].
+    /// RMS of the true hand force during the constant-speed part only \[N\].
     pub rms_hand_force_cruise_n: f64,
-    /// Largest |hand force| during the move [N].
+    /// Largest |hand force| during the move \[N\].
     pub peak_hand_force_n: f64,
-    /// Largest |hand depth − scope depth| during the move [m].
+    /// Largest |hand depth − scope depth| during the move \[m\].
     pub max_grip_compression_m: f64,
 }
 
@@ -199,7 +212,12 @@ pub fn free_mode(p: &FreeModeParams) -> Result<FreeModeResult> {
     for k in 1..=n {
         let tm = k as f64 * dt - p.rest_s;
         let (x, v) = smooth_move(tm, p.speed_m_s, p.ramp_s, p.travel_m);
-        let s = lp.step(HandInput::Position { depth_m: x0 + x, roll_rad: 0.0, v_m_s: v, omega_rad_s: 0.0 });
+        let s = lp.step(HandInput::Position {
+            depth_m: x0 + x,
+            roll_rad: 0.0,
+            v_m_s: v,
+            omega_rad_s: 0.0,
+        });
         if tm > 0.0 && tm < total {
             moving.push(s);
             if tm > p.ramp_s && tm < total - p.ramp_s {
@@ -213,7 +231,9 @@ pub fn free_mode(p: &FreeModeParams) -> Result<FreeModeResult> {
         rms_measured_force_n: rms(moving.iter().map(|s| s.measured_force_n)),
         rms_hand_force_cruise_n: rms(cruise.iter().map(|s| s.hand_force_n)),
         peak_hand_force_n: moving.iter().fold(0.0, |m, s| m.max(s.hand_force_n.abs())),
-        max_grip_compression_m: moving.iter().fold(0.0, |m, s| m.max((s.hand_depth_m - s.scope_depth_m).abs())),
+        max_grip_compression_m: moving
+            .iter()
+            .fold(0.0, |m, s| m.max((s.hand_depth_m - s.scope_depth_m).abs())),
         samples,
     })
 }
@@ -223,17 +243,17 @@ pub fn free_mode(p: &FreeModeParams) -> Result<FreeModeResult> {
 pub struct ElasticModeParams {
     /// Rig configuration (lower `rollers.preload_n` to provoke slip).
     pub config: RigConfig,
-    /// Virtual spring stiffnesses [N/m]. Default [100, 200, 400].
+    /// Virtual spring stiffnesses \[N/m\]. Default \[100, 200, 400\].
     pub stiffnesses_n_per_m: Vec<f64>,
-    /// Contact depth, relative to the start-up zero [m]. Default 0.01.
+    /// Contact depth, relative to the start-up zero \[m\]. Default 0.01.
     pub contact_depth_m: f64,
-    /// Force at the deepest point of the push [N]; deformation = this / k. Default 8.
+    /// Force at the deepest point of the push \[N\]; deformation = this / k. Default 8.
     pub max_force_n: f64,
-    /// Hand speed during the push [m/s]. Default 0.01.
+    /// Hand speed during the push \[m/s\]. Default 0.01.
     pub push_speed_m_s: f64,
-    /// Hold at the deepest point [s]. Default 0.3.
+    /// Hold at the deepest point \[s\]. Default 0.3.
     pub hold_s: f64,
-    /// Time after the hand lets go [s]. Default 1.5.
+    /// Time after the hand lets go \[s\]. Default 1.5.
     pub release_s: f64,
 }
 
@@ -254,17 +274,17 @@ impl Default for ElasticModeParams {
 /// Fig. 8(b) result for one stiffness.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ElasticCurve {
-    /// Set stiffness k [N/m].
+    /// Set stiffness k \[N/m\].
     pub stiffness_n_per_m: f64,
     /// All samples after start-up.
     pub samples: Vec<LoopSample>,
-    /// Push phase in contact: (deformation [m] from the encoder, measured force [N]).
+    /// Push phase in contact: (deformation \[m\] from the encoder, measured force \[N\]).
     pub curve: Vec<(f64, f64)>,
-    /// Least-squares slope of force over deformation, 10–90 % of the deformation range [N/m].
+    /// Least-squares slope of force over deformation, 10–90 % of the deformation range \[N/m\].
     pub fitted_slope_n_per_m: f64,
     /// (fitted − set) / set.
     pub slope_error_rel: f64,
-    /// Largest |F − k·d| along the push [N].
+    /// Largest |F − k·d| along the push \[N\].
     pub max_line_deviation_n: f64,
     /// Largest |F − k·d| relative to the peak theoretical force k·d_max.
     pub max_line_deviation_rel: f64,
@@ -272,7 +292,7 @@ pub struct ElasticCurve {
     pub any_slip: bool,
     /// Fraction of push samples with a roller slipping.
     pub slip_fraction: f64,
-    /// Scope depth at the end minus the contact depth [m].
+    /// Scope depth at the end minus the contact depth \[m\].
     pub return_error_m: f64,
 }
 
@@ -315,7 +335,12 @@ pub fn elastic_mode(p: &ElasticModeParams) -> Result<Vec<ElasticCurve>> {
             let tm = kk as f64 * dt - rest;
             let (x, v) = smooth_move(tm, p.push_speed_m_s, ramp, travel);
             last_hand = x0 + x;
-            let s = lp.step(HandInput::Position { depth_m: x0 + x, roll_rad: 0.0, v_m_s: v, omega_rad_s: 0.0 });
+            let s = lp.step(HandInput::Position {
+                depth_m: x0 + x,
+                roll_rad: 0.0,
+                v_m_s: v,
+                omega_rad_s: 0.0,
+            });
             let d = s.measured_depth_m - p.contact_depth_m;
             if tm > 0.0 && tm < t_push && d > 0.0 {
                 curve.push((d, s.measured_force_n));
@@ -331,10 +356,15 @@ pub fn elastic_mode(p: &ElasticModeParams) -> Result<Vec<ElasticCurve>> {
             samples.push(lp.step(HandInput::RELEASED));
         }
         let d_span = curve.iter().fold(0.0f64, |m, c| m.max(c.0));
-        let fit: Vec<(f64, f64)> =
-            curve.iter().copied().filter(|c| c.0 >= 0.1 * d_span && c.0 <= 0.9 * d_span).collect();
+        let fit: Vec<(f64, f64)> = curve
+            .iter()
+            .copied()
+            .filter(|c| c.0 >= 0.1 * d_span && c.0 <= 0.9 * d_span)
+            .collect();
         let fitted = slope(&fit);
-        let dev = curve.iter().fold(0.0f64, |m, c| m.max((c.1 - k * c.0).abs()));
+        let dev = curve
+            .iter()
+            .fold(0.0f64, |m, c| m.max((c.1 - k * c.0).abs()));
         let end = lp.rig.scope_state().depth_m - x0;
         curves.push(ElasticCurve {
             stiffness_n_per_m: k,
@@ -382,10 +412,20 @@ pub fn write_samples_csv(path: &Path, samples: &[LoopSample]) -> Result<()> {
 /// Write elastic curves as CSV: stiffness, deformation, measured force, theoretical force.
 pub fn write_elastic_csv(path: &Path, curves: &[ElasticCurve]) -> Result<()> {
     let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
-    writeln!(f, "stiffness_n_per_m,deformation_m,measured_force_n,theoretical_force_n")?;
+    writeln!(
+        f,
+        "stiffness_n_per_m,deformation_m,measured_force_n,theoretical_force_n"
+    )?;
     for c in curves {
         for &(d, force) in &c.curve {
-            writeln!(f, "{},{},{},{}", c.stiffness_n_per_m, d, force, c.stiffness_n_per_m * d)?;
+            writeln!(
+                f,
+                "{},{},{},{}",
+                c.stiffness_n_per_m,
+                d,
+                force,
+                c.stiffness_n_per_m * d
+            )?;
         }
     }
     f.flush()?;

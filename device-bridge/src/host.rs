@@ -25,18 +25,20 @@ use crate::protocol::{
 use crate::roller::{ScopeRates, Wrench};
 use crate::safety::{Fault, Filtered, SafetySupervisor, StartupPhase};
 use crate::sensor::{Encoders, ForceCalibration};
-use crate::servo::{Actuation, LocalModel, LowPass, Measurement, Servo, ServoMode, VelocityEstimator};
+use crate::servo::{
+    Actuation, LocalModel, LowPass, Measurement, Servo, ServoMode, VelocityEstimator,
+};
 
 /// What one control cycle decided (for logging and tests).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct CycleReport {
-    /// Host time of the cycle [s].
+    /// Host time of the cycle \[s\].
     pub now_s: f64,
-    /// Servo output before safety [N, N·m].
+    /// Servo output before safety \[N, N·m\].
     pub servo_wrench: Wrench,
     /// After clamping / ramping.
     pub filtered: Filtered,
-    /// Voltages sent [V].
+    /// Voltages sent \[V\].
     pub voltages_v: [f64; 2],
     /// Latched fault.
     pub fault: Option<Fault>,
@@ -132,7 +134,8 @@ impl HostController {
 
     /// Change servo mode; impedance mode arms the physics watchdog.
     pub fn set_mode(&mut self, mode: ServoMode) {
-        self.safety.set_physics_required(matches!(mode, ServoMode::Impedance));
+        self.safety
+            .set_physics_required(matches!(mode, ServoMode::Impedance));
         self.servo.set_mode(mode);
     }
 
@@ -155,14 +158,20 @@ impl HostController {
         self.safety.on_rig_frame(now_s);
         self.last_status_seq = st.seq;
         if st.flags & (STATUS_FAULT_LATCHED | STATUS_ESTOP_LATCHED) != 0 && self.reset_frames == 0 {
-            self.safety.trip(now_s, Fault::RigReported { code: st.fault_code });
+            self.safety.trip(
+                now_s,
+                Fault::RigReported {
+                    code: st.fault_code,
+                },
+            );
         }
         self.reset_frames = self.reset_frames.saturating_sub(1);
         match self.safety.startup_phase() {
             StartupPhase::ZeroEncoders => {
                 self.zero_counts = st.encoder_counts;
                 self.calib.begin_tare();
-                self.safety.set_startup_phase(StartupPhase::TareSensor { collected: 0 });
+                self.safety
+                    .set_startup_phase(StartupPhase::TareSensor { collected: 0 });
             }
             StartupPhase::TareSensor { .. } => {
                 let n = self.calib.add_tare_sample(&st.force_raw);
@@ -173,7 +182,8 @@ impl HostController {
                     }
                     self.safety.set_startup_phase(StartupPhase::Done);
                 } else {
-                    self.safety.set_startup_phase(StartupPhase::TareSensor { collected: n });
+                    self.safety
+                        .set_startup_phase(StartupPhase::TareSensor { collected: n });
                 }
             }
             StartupPhase::Done => {}
@@ -227,9 +237,16 @@ impl HostController {
         };
         let rates = self
             .meas
-            .map(|m| ScopeRates { v_m_s: m.v_m_s, omega_rad_s: m.omega_rad_s })
+            .map(|m| ScopeRates {
+                v_m_s: m.v_m_s,
+                omega_rad_s: m.omega_rad_s,
+            })
             .unwrap_or_default();
-        let voltages = if filtered.enable { self.actuation.voltages(filtered.wrench, rates) } else { [0.0; 2] };
+        let voltages = if filtered.enable {
+            self.actuation.voltages(filtered.wrench, rates)
+        } else {
+            [0.0; 2]
+        };
         let mut flags = 0;
         if filtered.enable {
             flags |= CMD_ENABLE_LINEAR | CMD_ENABLE_ROTARY;
@@ -241,7 +258,13 @@ impl HostController {
             flags |= CMD_FAULT_RESET;
         }
         self.cmd_seq = self.cmd_seq.wrapping_add(1);
-        self.report = CycleReport { now_s, servo_wrench, filtered, voltages_v: voltages, fault: self.safety.fault() };
+        self.report = CycleReport {
+            now_s,
+            servo_wrench,
+            filtered,
+            voltages_v: voltages,
+            fault: self.safety.fault(),
+        };
         CommandFrame {
             seq: self.cmd_seq,
             timestamp_us: (now_s * 1e6).round() as u64,

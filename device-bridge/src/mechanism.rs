@@ -49,74 +49,77 @@ pub enum HandInput {
     /// Hand pose prescribed; it acts on the scope through the stiff hand coupling
     /// ([`crate::config::HandConfig`]). Values are those at the end of the step.
     Position {
-        /// Hand insertion position [m].
+        /// Hand insertion position \[m\].
         depth_m: f64,
-        /// Hand roll angle [rad].
+        /// Hand roll angle \[rad\].
         roll_rad: f64,
-        /// Hand insertion speed [m/s].
+        /// Hand insertion speed \[m/s\].
         v_m_s: f64,
-        /// Hand roll rate [rad/s].
+        /// Hand roll rate \[rad/s\].
         omega_rad_s: f64,
     },
     /// Hand force and torque applied directly on the scope.
     Force {
-        /// Axial force [N], positive pushes in.
+        /// Axial force \[N\], positive pushes in.
         force_n: f64,
-        /// Torque [N·m].
+        /// Torque \[N·m\].
         torque_nm: f64,
     },
 }
 
 impl HandInput {
     /// The hand lets go.
-    pub const RELEASED: HandInput = HandInput::Force { force_n: 0.0, torque_nm: 0.0 };
+    pub const RELEASED: HandInput = HandInput::Force {
+        force_n: 0.0,
+        torque_nm: 0.0,
+    };
 }
 
 /// True mechanical state of the scope.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct ScopeState {
-    /// Insertion depth [m].
+    /// Insertion depth \[m\].
     pub depth_m: f64,
-    /// Insertion speed [m/s].
+    /// Insertion speed \[m/s\].
     pub v_m_s: f64,
-    /// Roll angle [rad].
+    /// Roll angle \[rad\].
     pub roll_rad: f64,
-    /// Roll rate [rad/s].
+    /// Roll rate \[rad/s\].
     pub omega_rad_s: f64,
 }
 
 /// Everything the plant reports after a step.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RigOutputs {
-    /// Simulated time at the end of the step [s].
+    /// Simulated time at the end of the step \[s\].
     pub t_s: f64,
-    /// Encoder counts [insertion, roll].
+    /// Encoder counts \[insertion, roll\].
     pub encoder_counts: [i64; 2],
-    /// Raw force-sensor channels [counts], order Fx, Fy, Fz, Mx, My, Mz.
+    /// Raw force-sensor channels \[counts\], order Fx, Fy, Fz, Mx, My, Mz.
     pub force_raw: [i32; 6],
-    /// Wrench the rollers apply on the scope, averaged over the step [N, N·m].
+    /// Wrench the rollers apply on the scope, averaged over the step \[N, N·m\].
     pub roller_wrench: Wrench,
-    /// Wrench of the linear unit's rollers only [N, N·m].
+    /// Wrench of the linear unit's rollers only \[N, N·m\].
     pub linear_unit_wrench: Wrench,
-    /// Wrench of the rotary unit's rollers only [N, N·m].
+    /// Wrench of the rotary unit's rollers only \[N, N·m\].
     pub rotary_unit_wrench: Wrench,
-    /// Wrench the hand applies on the scope at the end of the step [N, N·m].
+    /// Wrench the hand applies on the scope at the end of the step \[N, N·m\].
     pub hand_wrench: Wrench,
     /// True scope state.
     pub scope: ScopeState,
     /// Roller slip flags (true = kinetic friction), order as [`ROLLERS`].
     pub slipping: [bool; 4],
-    /// Slip speed along each rolling direction, scope surface minus roller surface [m/s].
+    /// Slip speed along each rolling direction, scope surface minus roller surface \[m/s\].
     pub slip_velocity_m_s: [f64; 4],
-    /// Roller angular speeds [rad/s].
+    /// Roller angular speeds \[rad/s\].
     pub roller_speed_rad_s: [f64; 4],
-    /// Differential tip speeds [ω_a,lin, ω_b,lin, ω_a,rot, ω_b,rot] [rad/s].
+    /// Differential tip speeds \[ω_a,lin, ω_b,lin, ω_a,rot, ω_b,rot\] \[rad/s\].
     pub tip_speed_rad_s: [f64; 4],
-    /// Motor shaft speeds [linear, rotary] [rad/s].
+    /// Motor shaft speeds \[linear, rotary\] \[rad/s\].
     pub motor_speed_rad_s: [f64; 2],
-    /// Motor currents [A].
+    /// Motor currents \[A\].
     pub motor_current_a: [f64; 2],
-    /// Voltages actually applied after clamping [V].
+    /// Voltages actually applied after clamping \[V\].
     pub motor_voltage_v: [f64; 2],
 }
 
@@ -158,7 +161,10 @@ impl Rig {
             depth_m: 0.0,
             roll_rad: 0.0,
             carrier_angle_rad: [0.0; 2],
-            motors: [DcMotor::new(cfg.motors.linear.clone()), DcMotor::new(cfg.motors.rotary.clone())],
+            motors: [
+                DcMotor::new(cfg.motors.linear.clone()),
+                DcMotor::new(cfg.motors.rotary.clone()),
+            ],
             locked: [false; 2],
             enabled: [true; 2],
             slipping: [false; 4],
@@ -181,14 +187,19 @@ impl Rig {
         &self.kin
     }
 
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub fn time_s(&self) -> f64 {
         self.t_s
     }
 
     /// True scope state.
     pub fn scope_state(&self) -> ScopeState {
-        ScopeState { depth_m: self.depth_m, v_m_s: self.u[0], roll_rad: self.roll_rad, omega_rad_s: self.u[1] }
+        ScopeState {
+            depth_m: self.depth_m,
+            v_m_s: self.u[0],
+            roll_rad: self.roll_rad,
+            omega_rad_s: self.u[1],
+        }
     }
 
     /// Place the scope (e.g. a trainee inserting it into the rig); rollers take the no-slip
@@ -196,14 +207,21 @@ impl Rig {
     pub fn set_scope_state(&mut self, s: ScopeState) {
         self.depth_m = s.depth_m;
         self.roll_rad = s.roll_rad;
-        let r = ScopeRates { v_m_s: s.v_m_s, omega_rad_s: s.omega_rad_s };
+        let r = ScopeRates {
+            v_m_s: s.v_m_s,
+            omega_rad_s: s.omega_rad_s,
+        };
         let tips = self.kin.tip_speeds(r);
         self.u = [
             s.v_m_s,
             s.omega_rad_s,
             0.5 * (tips[0] + tips[1]),
             0.5 * (tips[0] - tips[1]),
-            if self.locked[1] { 0.0 } else { 0.5 * (tips[2] + tips[3]) },
+            if self.locked[1] {
+                0.0
+            } else {
+                0.5 * (tips[2] + tips[3])
+            },
             0.5 * (tips[2] - tips[3]),
         ];
         if self.locked[0] {
@@ -221,13 +239,13 @@ impl Rig {
     }
 
     /// Energise (true, default) or open-circuit (false: zero current, no torque, no back-EMF
-    /// braking) the motors [linear, rotary], as the rig's H-bridges do on enable/disable.
+    /// braking) the motors \[linear, rotary\], as the rig's H-bridges do on enable/disable.
     pub fn set_motor_enabled(&mut self, enabled: [bool; 2]) {
         self.enabled = enabled;
     }
 
-    /// Advance the plant by `dt` [s] (sub-stepped to `plant.max_step_s`) with the motor
-    /// terminal voltages [linear, rotary] [V] (clamped to the supply) and the hand input.
+    /// Advance the plant by `dt` \[s\] (sub-stepped to `plant.max_step_s`) with the motor
+    /// terminal voltages \[linear, rotary\] \[V\] (clamped to the supply) and the hand input.
     pub fn step(&mut self, dt: f64, motor_voltages: [f64; 2], hand: HandInput) -> RigOutputs {
         let v = [
             DcMotor::clamp_voltage(&self.cfg.motors.linear, motor_voltages[0]),
@@ -237,7 +255,12 @@ impl Rig {
         let h = dt / n as f64;
         let start_hand = match (hand, self.prev_hand) {
             (HandInput::Position { .. }, Some(p)) => Some(p),
-            (HandInput::Position { depth_m, roll_rad, .. }, None) => Some((depth_m, roll_rad)),
+            (
+                HandInput::Position {
+                    depth_m, roll_rad, ..
+                },
+                None,
+            ) => Some((depth_m, roll_rad)),
             _ => None,
         };
         let mut acc = [Wrench::default(); 3];
@@ -245,14 +268,20 @@ impl Rig {
         for k in 0..n {
             let frac = (k + 1) as f64 / n as f64;
             let sub_hand = match (hand, start_hand) {
-                (HandInput::Position { depth_m, roll_rad, v_m_s, omega_rad_s }, Some((x0, r0))) => {
+                (
                     HandInput::Position {
-                        depth_m: x0 + (depth_m - x0) * frac,
-                        roll_rad: r0 + (roll_rad - r0) * frac,
+                        depth_m,
+                        roll_rad,
                         v_m_s,
                         omega_rad_s,
-                    }
-                }
+                    },
+                    Some((x0, r0)),
+                ) => HandInput::Position {
+                    depth_m: x0 + (depth_m - x0) * frac,
+                    roll_rad: r0 + (roll_rad - r0) * frac,
+                    v_m_s,
+                    omega_rad_s,
+                },
                 (h, _) => h,
             };
             let (w, s) = self.substep(h, v, sub_hand);
@@ -262,13 +291,19 @@ impl Rig {
             slip_v = s;
         }
         let inv_n = 1.0 / n as f64;
-        let avg = acc.map(|w| Wrench { force_n: w.force_n * inv_n, torque_nm: w.torque_nm * inv_n });
+        let avg = acc.map(|w| Wrench {
+            force_n: w.force_n * inv_n,
+            torque_nm: w.torque_nm * inv_n,
+        });
         self.prev_hand = match hand {
-            HandInput::Position { depth_m, roll_rad, .. } => Some((depth_m, roll_rad)),
+            HandInput::Position {
+                depth_m, roll_rad, ..
+            } => Some((depth_m, roll_rad)),
             HandInput::Force { .. } => None,
         };
         let hand_wrench = self.hand_wrench(hand);
-        let sensor_w = scope_load_to_sensor_wrench(-avg[0], self.cfg.force_sensor.scope_axis_height_m);
+        let sensor_w =
+            scope_load_to_sensor_wrench(-avg[0], self.cfg.force_sensor.scope_axis_height_m);
         let force_raw = self.sensor.measure(&sensor_w);
         let tips = self.tip_speeds();
         RigOutputs {
@@ -284,19 +319,32 @@ impl Rig {
             slip_velocity_m_s: slip_v,
             roller_speed_rad_s: [0, 1, 2, 3].map(|i| ROLLERS[i].kappa * tips[i]),
             tip_speed_rad_s: tips,
-            motor_speed_rad_s: [self.kin.gear_ratio[0] * self.u[2], self.kin.gear_ratio[1] * self.u[4]],
+            motor_speed_rad_s: [
+                self.kin.gear_ratio[0] * self.u[2],
+                self.kin.gear_ratio[1] * self.u[4],
+            ],
             motor_current_a: [self.motors[0].current_a, self.motors[1].current_a],
             motor_voltage_v: v,
         }
     }
 
     fn tip_speeds(&self) -> [f64; 4] {
-        [self.u[2] + self.u[3], self.u[2] - self.u[3], self.u[4] + self.u[5], self.u[4] - self.u[5]]
+        [
+            self.u[2] + self.u[3],
+            self.u[2] - self.u[3],
+            self.u[4] + self.u[5],
+            self.u[4] - self.u[5],
+        ]
     }
 
     fn hand_wrench(&self, hand: HandInput) -> Wrench {
         match hand {
-            HandInput::Position { depth_m, roll_rad, v_m_s, omega_rad_s } => {
+            HandInput::Position {
+                depth_m,
+                roll_rad,
+                v_m_s,
+                omega_rad_s,
+            } => {
                 let hc = &self.cfg.hand;
                 Wrench {
                     force_n: hc.stiffness_n_per_m * (depth_m - self.depth_m)
@@ -309,7 +357,7 @@ impl Rig {
         }
     }
 
-    /// One implicit sub-step. Returns the [all, linear unit, rotary unit] roller wrenches on
+    /// One implicit sub-step. Returns the \[all, linear unit, rotary unit\] roller wrenches on
     /// the scope and the roller slip speeds.
     fn substep(&mut self, h: f64, volts: [f64; 2], hand: HandInput) -> ([Wrench; 3], [f64; 4]) {
         let c = &self.cfg;
@@ -327,10 +375,17 @@ impl Rig {
         p[0] = m_s * self.u[0];
         p[1] = j_s * self.u[1];
         match hand {
-            HandInput::Position { depth_m, roll_rad, v_m_s, omega_rad_s } => {
+            HandInput::Position {
+                depth_m,
+                roll_rad,
+                v_m_s,
+                omega_rad_s,
+            } => {
                 let hc = &c.hand;
                 m_eff[0] += h * hc.damping_n_s_per_m + h * h * hc.stiffness_n_per_m;
-                p[0] += h * (hc.stiffness_n_per_m * (depth_m - self.depth_m) + hc.damping_n_s_per_m * v_m_s);
+                p[0] += h
+                    * (hc.stiffness_n_per_m * (depth_m - self.depth_m)
+                        + hc.damping_n_s_per_m * v_m_s);
                 m_eff[1] += h * hc.roll_damping_nm_s_per_rad + h * h * hc.roll_stiffness_nm_per_rad;
                 p[1] += h
                     * (hc.roll_stiffness_nm_per_rad * (roll_rad - self.roll_rad)
@@ -344,7 +399,11 @@ impl Rig {
         for un in 0..2 {
             let mp = &self.motors[un].params;
             let n = mp.gear_ratio;
-            let (drive, damp) = if self.enabled[un] { self.motors[un].torque_law(h, volts[un]) } else { (0.0, 0.0) };
+            let (drive, damp) = if self.enabled[un] {
+                self.motors[un].torque_law(h, volts[un])
+            } else {
+                (0.0, 0.0)
+            };
             let mc = n * n * mp.rotor_inertia_kg_m2 + 2.0 * jr;
             m_eff[2 + 2 * un] = mc + h * n * n * (damp + mp.viscous_friction_nm_s_per_rad);
             p[2 + 2 * un] = mc * self.u[2 + 2 * un] + h * n * drive;
@@ -358,7 +417,11 @@ impl Rig {
         }
 
         // --- friction / constraint rows ---
-        let mut rows: [Row; 14] = [Row { g: [0.0; NDOF], bound: 0.0, lambda: 0.0 }; 14];
+        let mut rows: [Row; 14] = [Row {
+            g: [0.0; NDOF],
+            bound: 0.0,
+            lambda: 0.0,
+        }; 14];
         let mut active = [false; 14];
         let preload = c.rollers.preload_n;
         for (i, r) in ROLLERS.iter().enumerate() {
@@ -369,14 +432,26 @@ impl Rig {
             g[1] = dt * rs;
             g[2 + 2 * un] = -r.kappa * rho;
             g[3 + 2 * un] = -r.kappa * rho * r.tip;
-            let mu = if self.slipping[i] { c.rollers.kinetic_friction_coeff } else { c.rollers.static_friction_coeff };
-            rows[i] = Row { g, bound: mu * preload * h, lambda: self.warm[i] };
+            let mu = if self.slipping[i] {
+                c.rollers.kinetic_friction_coeff
+            } else {
+                c.rollers.static_friction_coeff
+            };
+            rows[i] = Row {
+                g,
+                bound: mu * preload * h,
+                lambda: self.warm[i],
+            };
             active[i] = true;
             if c.rollers.axial_friction_coeff > 0.0 {
                 let mut ga = [0.0; NDOF];
                 ga[0] = -r.sigma * kin.sin_a;
                 ga[1] = kin.cos_a * rs;
-                rows[4 + i] = Row { g: ga, bound: c.rollers.axial_friction_coeff * preload * h, lambda: self.warm[4 + i] };
+                rows[4 + i] = Row {
+                    g: ga,
+                    bound: c.rollers.axial_friction_coeff * preload * h,
+                    lambda: self.warm[4 + i],
+                };
                 active[4 + i] = true;
             }
         }
@@ -385,10 +460,18 @@ impl Rig {
             let mut g = [0.0; NDOF];
             g[2 + 2 * un] = 1.0;
             if self.locked[un] {
-                rows[8 + un] = Row { g, bound: f64::INFINITY, lambda: self.warm[8 + un] };
+                rows[8 + un] = Row {
+                    g,
+                    bound: f64::INFINITY,
+                    lambda: self.warm[8 + un],
+                };
                 active[8 + un] = true;
             } else if mp.coulomb_friction_nm > 0.0 {
-                rows[10 + un] = Row { g, bound: mp.gear_ratio * mp.coulomb_friction_nm * h, lambda: self.warm[10 + un] };
+                rows[10 + un] = Row {
+                    g,
+                    bound: mp.gear_ratio * mp.coulomb_friction_nm * h,
+                    lambda: self.warm[10 + un],
+                };
                 active[10 + un] = true;
             }
         }
@@ -402,7 +485,11 @@ impl Rig {
                 u[d] += inv_m[d] * row.g[d] * row.lambda;
             }
         }
-        let diag: [f64; 14] = std::array::from_fn(|j| (0..NDOF).map(|d| rows[j].g[d] * rows[j].g[d] * inv_m[d]).sum());
+        let diag: [f64; 14] = std::array::from_fn(|j| {
+            (0..NDOF)
+                .map(|d| rows[j].g[d] * rows[j].g[d] * inv_m[d])
+                .sum()
+        });
         for _ in 0..c.plant.solver_iterations {
             let mut change = 0.0f64;
             for j in 0..14 {
@@ -433,7 +520,10 @@ impl Rig {
             if !active[j] {
                 continue;
             }
-            let f = Wrench { force_n: rows[j].g[0] * rows[j].lambda / h, torque_nm: rows[j].g[1] * rows[j].lambda / h };
+            let f = Wrench {
+                force_n: rows[j].g[0] * rows[j].lambda / h,
+                torque_nm: rows[j].g[1] * rows[j].lambda / h,
+            };
             w[0] = w[0] + f;
             w[1 + ROLLERS[j % 4].unit as usize] = w[1 + ROLLERS[j % 4].unit as usize] + f;
         }

@@ -14,13 +14,13 @@ use serde::{Deserialize, Serialize};
 pub const MAGIC: u32 = u32::from_le_bytes(*b"VES2");
 /// Protocol version carried in byte 4.
 pub const VERSION: u8 = 1;
-/// Size of the common header [bytes].
+/// Size of the common header \[bytes\].
 pub const HEADER_LEN: usize = 20;
-/// Total size of a status frame [bytes].
+/// Total size of a status frame \[bytes\].
 pub const STATUS_LEN: usize = 76;
-/// Total size of a command frame [bytes].
+/// Total size of a command frame \[bytes\].
 pub const COMMAND_LEN: usize = 40;
-/// Largest frame any receiver accepts [bytes].
+/// Largest frame any receiver accepts \[bytes\].
 pub const MAX_FRAME_LEN: usize = 256;
 
 /// Status flag: linear motor energised.
@@ -72,11 +72,11 @@ pub enum FrameType {
 pub struct StatusFrame {
     /// Sequence number.
     pub seq: u32,
-    /// Rig clock [µs].
+    /// Rig clock \[µs\].
     pub timestamp_us: u64,
-    /// Encoder counts [insertion, roll].
+    /// Encoder counts \[insertion, roll\].
     pub encoder_counts: [i64; 2],
-    /// Raw force-sensor channels [counts] Fx, Fy, Fz, Mx, My, Mz.
+    /// Raw force-sensor channels \[counts\] Fx, Fy, Fz, Mx, My, Mz.
     pub force_raw: [i32; 6],
     /// `STATUS_*` bits.
     pub flags: u32,
@@ -91,9 +91,9 @@ pub struct StatusFrame {
 pub struct CommandFrame {
     /// Sequence number.
     pub seq: u32,
-    /// Host clock [µs].
+    /// Host clock \[µs\].
     pub timestamp_us: u64,
-    /// Terminal voltages [linear, rotary] [V].
+    /// Terminal voltages \[linear, rotary\] \[V\].
     pub motor_voltage_v: [f32; 2],
     /// `CMD_*` bits.
     pub flags: u32,
@@ -160,7 +160,11 @@ const fn make_crc_table() -> [u32; 256] {
         let mut c = i as u32;
         let mut k = 0;
         while k < 8 {
-            c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
+            c = if c & 1 != 0 {
+                0xEDB8_8320 ^ (c >> 1)
+            } else {
+                c >> 1
+            };
             k += 1;
         }
         t[i] = c;
@@ -216,7 +220,13 @@ pub fn encode_status(s: &StatusFrame) -> Vec<u8> {
 /// Serialise a command frame (40 bytes).
 pub fn encode_command(c: &CommandFrame) -> Vec<u8> {
     let mut b = Vec::with_capacity(COMMAND_LEN);
-    header(&mut b, FrameType::Command, COMMAND_LEN, c.seq, c.timestamp_us);
+    header(
+        &mut b,
+        FrameType::Command,
+        COMMAND_LEN,
+        c.seq,
+        c.timestamp_us,
+    );
     for v in c.motor_voltage_v {
         b.extend_from_slice(&v.to_le_bytes());
     }
@@ -327,7 +337,13 @@ pub struct RxCounters {
 impl RxCounters {
     /// Sum of all rejects.
     pub fn rejected(&self) -> u64 {
-        self.bad_length + self.bad_magic + self.bad_version + self.bad_type + self.bad_crc + self.bad_value + self.out_of_order
+        self.bad_length
+            + self.bad_magic
+            + self.bad_version
+            + self.bad_type
+            + self.bad_crc
+            + self.bad_value
+            + self.out_of_order
     }
 
     fn count(&mut self, r: RejectReason) {
@@ -356,7 +372,11 @@ pub struct FrameReceiver {
 impl FrameReceiver {
     /// Receiver of frames of type `expected`.
     pub fn new(expected: FrameType) -> Self {
-        Self { expected, last_seq: None, counters: RxCounters::default() }
+        Self {
+            expected,
+            last_seq: None,
+            counters: RxCounters::default(),
+        }
     }
 
     /// Forget the sequence history (peer restarted); the next valid frame is accepted.

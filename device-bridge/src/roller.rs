@@ -4,7 +4,7 @@
 //!
 //! Unroll the scope surface at a roller's contact point into its tangent plane with the
 //! orthonormal basis (e_z along the scope axis, e_θ around the circumference). A scope moving
-//! at insertion speed `v` [m/s] and roll rate `ω` [rad/s] has the surface velocity
+//! at insertion speed `v` \[m/s\] and roll rate `ω` \[rad/s\] has the surface velocity
 //! `V = (v, r_s·ω)` there (r_s = scope radius). A roller whose axis is inclined at ±α
 //! (α = 45° on VES-II) can only *roll* along the direction perpendicular to its axis,
 //! `d = (cos α, ±sin α)`; the velocity along its own axis, `a = (∓sin α, cos α)`, is not
@@ -83,41 +83,67 @@ pub struct RollerSpec {
 
 /// The four rollers of VES-II in index order.
 pub const ROLLERS: [RollerSpec; 4] = [
-    RollerSpec { unit: Unit::Linear, sigma: 1.0, tip: 1.0, kappa: 1.0 },
-    RollerSpec { unit: Unit::Linear, sigma: -1.0, tip: -1.0, kappa: 1.0 },
-    RollerSpec { unit: Unit::Rotary, sigma: 1.0, tip: 1.0, kappa: 1.0 },
-    RollerSpec { unit: Unit::Rotary, sigma: -1.0, tip: -1.0, kappa: -1.0 },
+    RollerSpec {
+        unit: Unit::Linear,
+        sigma: 1.0,
+        tip: 1.0,
+        kappa: 1.0,
+    },
+    RollerSpec {
+        unit: Unit::Linear,
+        sigma: -1.0,
+        tip: -1.0,
+        kappa: 1.0,
+    },
+    RollerSpec {
+        unit: Unit::Rotary,
+        sigma: 1.0,
+        tip: 1.0,
+        kappa: 1.0,
+    },
+    RollerSpec {
+        unit: Unit::Rotary,
+        sigma: -1.0,
+        tip: -1.0,
+        kappa: -1.0,
+    },
 ];
 
-/// Scope rates: insertion speed [m/s] and roll rate [rad/s].
+/// Scope rates: insertion speed \[m/s\] and roll rate \[rad/s\].
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct ScopeRates {
-    /// Insertion speed v [m/s], positive into the patient.
+    /// Insertion speed v \[m/s\], positive into the patient.
     pub v_m_s: f64,
-    /// Roll rate ω [rad/s], positive right-handed about the insertion direction.
+    /// Roll rate ω \[rad/s\], positive right-handed about the insertion direction.
     pub omega_rad_s: f64,
 }
 
 /// Axial force and roll torque on the scope.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Wrench {
-    /// Axial force [N], positive in the insertion direction.
+    /// Axial force \[N\], positive in the insertion direction.
     pub force_n: f64,
-    /// Torque about the scope axis [N·m], positive with positive roll.
+    /// Torque about the scope axis \[N·m\], positive with positive roll.
     pub torque_nm: f64,
 }
 
 impl std::ops::Add for Wrench {
     type Output = Wrench;
     fn add(self, o: Wrench) -> Wrench {
-        Wrench { force_n: self.force_n + o.force_n, torque_nm: self.torque_nm + o.torque_nm }
+        Wrench {
+            force_n: self.force_n + o.force_n,
+            torque_nm: self.torque_nm + o.torque_nm,
+        }
     }
 }
 
 impl std::ops::Neg for Wrench {
     type Output = Wrench;
     fn neg(self) -> Wrench {
-        Wrench { force_n: -self.force_n, torque_nm: -self.torque_nm }
+        Wrench {
+            force_n: -self.force_n,
+            torque_nm: -self.torque_nm,
+        }
     }
 }
 
@@ -128,11 +154,11 @@ pub struct Kinematics {
     pub cos_a: f64,
     /// sin α.
     pub sin_a: f64,
-    /// Scope radius r_s [m].
+    /// Scope radius r_s \[m\].
     pub scope_radius_m: f64,
-    /// Roller radius ρ [m].
+    /// Roller radius ρ \[m\].
     pub roller_radius_m: f64,
-    /// Gear ratios [linear, rotary] (motor turns per carrier turn).
+    /// Gear ratios \[linear, rotary\] (motor turns per carrier turn).
     pub gear_ratio: [f64; 2],
 }
 
@@ -154,48 +180,51 @@ impl Kinematics {
         (self.cos_a, ROLLERS[i].sigma * self.sin_a)
     }
 
-    /// No-slip roller surface speeds u_i = v cos α + σ_i r_s ω sin α [m/s].
+    /// No-slip roller surface speeds u_i = v cos α + σ_i r_s ω sin α \[m/s\].
     pub fn roller_surface_speeds(&self, r: ScopeRates) -> [f64; 4] {
         let mut u = [0.0; 4];
         for (i, ui) in u.iter_mut().enumerate() {
-            *ui = self.cos_a * r.v_m_s + ROLLERS[i].sigma * self.sin_a * self.scope_radius_m * r.omega_rad_s;
+            *ui = self.cos_a * r.v_m_s
+                + ROLLERS[i].sigma * self.sin_a * self.scope_radius_m * r.omega_rad_s;
         }
         u
     }
 
-    /// Sliding speeds along each roller's own axis, a_i·V [m/s] (not transmitted by rolling).
+    /// Sliding speeds along each roller's own axis, a_i·V \[m/s\] (not transmitted by rolling).
     pub fn roller_axial_slide_speeds(&self, r: ScopeRates) -> [f64; 4] {
         let mut w = [0.0; 4];
         for (i, wi) in w.iter_mut().enumerate() {
-            *wi = -ROLLERS[i].sigma * self.sin_a * r.v_m_s + self.cos_a * self.scope_radius_m * r.omega_rad_s;
+            *wi = -ROLLERS[i].sigma * self.sin_a * r.v_m_s
+                + self.cos_a * self.scope_radius_m * r.omega_rad_s;
         }
         w
     }
 
-    /// No-slip roller angular speeds Ω_i = u_i/ρ [rad/s].
+    /// No-slip roller angular speeds Ω_i = u_i/ρ \[rad/s\].
     pub fn roller_angular_speeds(&self, r: ScopeRates) -> [f64; 4] {
-        self.roller_surface_speeds(r).map(|u| u / self.roller_radius_m)
+        self.roller_surface_speeds(r)
+            .map(|u| u / self.roller_radius_m)
     }
 
-    /// Differential output-shaft (tip) speeds κ_i Ω_i [rad/s], order as [`ROLLERS`].
+    /// Differential output-shaft (tip) speeds κ_i Ω_i \[rad/s\], order as [`ROLLERS`].
     pub fn tip_speeds(&self, r: ScopeRates) -> [f64; 4] {
         let om = self.roller_angular_speeds(r);
         [0, 1, 2, 3].map(|i| ROLLERS[i].kappa * om[i])
     }
 
-    /// Differential carrier speeds [linear, rotary] from eq. (1): ω_c = (ω_a + ω_b)/2 [rad/s].
+    /// Differential carrier speeds \[linear, rotary\] from eq. (1): ω_c = (ω_a + ω_b)/2 \[rad/s\].
     pub fn carrier_speeds(&self, r: ScopeRates) -> [f64; 2] {
         let t = self.tip_speeds(r);
         [0.5 * (t[0] + t[1]), 0.5 * (t[2] + t[3])]
     }
 
-    /// Motor shaft speeds [linear, rotary] = N·ω_c [rad/s].
+    /// Motor shaft speeds \[linear, rotary\] = N·ω_c \[rad/s\].
     pub fn motor_speeds(&self, r: ScopeRates) -> [f64; 2] {
         let c = self.carrier_speeds(r);
         [self.gear_ratio[0] * c[0], self.gear_ratio[1] * c[1]]
     }
 
-    /// d(motor speed)/d(scope rate): [linear: rad/m, rotary: rad/rad].
+    /// d(motor speed)/d(scope rate): \[linear: rad/m, rotary: rad/rad\].
     pub fn motor_jacobian(&self) -> [f64; 2] {
         [
             self.gear_ratio[0] * self.cos_a / self.roller_radius_m,
@@ -206,24 +235,30 @@ impl Kinematics {
     /// Inverse of [`Self::motor_speeds`] (no slip).
     pub fn scope_rates_from_motor_speeds(&self, wm: [f64; 2]) -> ScopeRates {
         let j = self.motor_jacobian();
-        ScopeRates { v_m_s: wm[0] / j[0], omega_rad_s: wm[1] / j[1] }
+        ScopeRates {
+            v_m_s: wm[0] / j[0],
+            omega_rad_s: wm[1] / j[1],
+        }
     }
 
-    /// Thrust and torque the rollers apply on the scope for motor torques [linear, rotary] [N·m]
+    /// Thrust and torque the rollers apply on the scope for motor torques \[linear, rotary\] \[N·m\]
     /// (no slip, ideal differential): the transpose of the velocity map.
     pub fn wrench_from_motor_torques(&self, tau: [f64; 2]) -> Wrench {
         let j = self.motor_jacobian();
-        Wrench { force_n: j[0] * tau[0], torque_nm: j[1] * tau[1] }
+        Wrench {
+            force_n: j[0] * tau[0],
+            torque_nm: j[1] * tau[1],
+        }
     }
 
-    /// Motor torques [N·m] that produce the wrench `w` on the scope; exact inverse of
+    /// Motor torques \[N·m\] that produce the wrench `w` on the scope; exact inverse of
     /// [`Self::wrench_from_motor_torques`].
     pub fn motor_torques_from_wrench(&self, w: Wrench) -> [f64; 2] {
         let j = self.motor_jacobian();
         [w.force_n / j[0], w.torque_nm / j[1]]
     }
 
-    /// Tangential force of each roller on the scope along its rolling direction [N] for the
+    /// Tangential force of each roller on the scope along its rolling direction \[N\] for the
     /// given motor torques, from the equal torque split of the ideal differential.
     pub fn roller_forces_from_motor_torques(&self, tau: [f64; 2]) -> [f64; 4] {
         let mut f = [0.0; 4];
@@ -235,7 +270,7 @@ impl Kinematics {
         f
     }
 
-    /// Resultant wrench on the scope of tangential roller forces `f` (along each d_i) [N].
+    /// Resultant wrench on the scope of tangential roller forces `f` (along each d_i) \[N\].
     pub fn wrench_from_roller_forces(&self, f: [f64; 4]) -> Wrench {
         let mut w = Wrench::default();
         for (i, fi) in f.iter().enumerate() {

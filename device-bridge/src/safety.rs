@@ -21,30 +21,30 @@ use crate::servo::Measurement;
 pub enum Fault {
     /// No valid rig status frame for `age_s` (limit `limit_s`).
     RigFrameTimeout {
-        /// Age of the last valid frame [s].
+        /// Age of the last valid frame \[s\].
         age_s: f64,
-        /// Configured limit [s].
+        /// Configured limit \[s\].
         limit_s: f64,
     },
     /// The physics model has not delivered an update for `age_s` (impedance mode only).
     PhysicsStale {
-        /// Age of the last local model [s].
+        /// Age of the last local model \[s\].
         age_s: f64,
-        /// Configured limit [s].
+        /// Configured limit \[s\].
         limit_s: f64,
     },
     /// Scope insertion speed over the limit.
     OverSpeed {
-        /// Measured speed [m/s].
+        /// Measured speed \[m/s\].
         v_m_s: f64,
-        /// Limit [m/s].
+        /// Limit \[m/s\].
         limit_m_s: f64,
     },
     /// Scope roll rate over the limit.
     OverRollRate {
-        /// Measured roll rate [rad/s].
+        /// Measured roll rate \[rad/s\].
         omega_rad_s: f64,
-        /// Limit [rad/s].
+        /// Limit \[rad/s\].
         limit_rad_s: f64,
     },
     /// Operator or rig emergency stop.
@@ -76,15 +76,27 @@ impl std::fmt::Display for Fault {
                 limit_s * 1e3
             ),
             Fault::OverSpeed { v_m_s, limit_m_s } => {
-                write!(f, "insertion speed {v_m_s:.3} m/s exceeds limit {limit_m_s:.3} m/s")
+                write!(
+                    f,
+                    "insertion speed {v_m_s:.3} m/s exceeds limit {limit_m_s:.3} m/s"
+                )
             }
-            Fault::OverRollRate { omega_rad_s, limit_rad_s } => {
-                write!(f, "roll rate {omega_rad_s:.2} rad/s exceeds limit {limit_rad_s:.2} rad/s")
+            Fault::OverRollRate {
+                omega_rad_s,
+                limit_rad_s,
+            } => {
+                write!(
+                    f,
+                    "roll rate {omega_rad_s:.2} rad/s exceeds limit {limit_rad_s:.2} rad/s"
+                )
             }
             Fault::EmergencyStop => write!(f, "emergency stop"),
             Fault::RigReported { code } => write!(f, "rig firmware fault code {code}"),
             Fault::NonFiniteCommand => write!(f, "servo produced a non-finite command"),
-            Fault::StartupIncomplete => write!(f, "start-up sequence (encoder zero, sensor tare) not completed"),
+            Fault::StartupIncomplete => write!(
+                f,
+                "start-up sequence (encoder zero, sensor tare) not completed"
+            ),
         }
     }
 }
@@ -106,7 +118,7 @@ pub enum StartupPhase {
 /// Result of filtering one command.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Filtered {
-    /// The wrench to actuate [N, N·m].
+    /// The wrench to actuate \[N, N·m\].
     pub wrench: Wrench,
     /// True if the motors may be energised this cycle.
     pub enable: bool,
@@ -186,7 +198,7 @@ impl SafetySupervisor {
         self.latched
     }
 
-    /// Every fault ever latched, with its host time [s].
+    /// Every fault ever latched, with its host time \[s\].
     pub fn fault_log(&self) -> &[(f64, Fault)] {
         &self.log
     }
@@ -223,18 +235,27 @@ impl SafetySupervisor {
         if self.phase != StartupPhase::ZeroEncoders {
             let age = self.last_rig_frame_s.map_or(f64::INFINITY, |t| now_s - t);
             if age > self.cfg.rig_frame_timeout_s {
-                return Some(Fault::RigFrameTimeout { age_s: age, limit_s: self.cfg.rig_frame_timeout_s });
+                return Some(Fault::RigFrameTimeout {
+                    age_s: age,
+                    limit_s: self.cfg.rig_frame_timeout_s,
+                });
             }
         }
         if self.physics_required {
             let age = self.last_physics_s.map_or(f64::INFINITY, |t| now_s - t);
             if age > self.cfg.physics_timeout_s {
-                return Some(Fault::PhysicsStale { age_s: age, limit_s: self.cfg.physics_timeout_s });
+                return Some(Fault::PhysicsStale {
+                    age_s: age,
+                    limit_s: self.cfg.physics_timeout_s,
+                });
             }
         }
         if let Some(m) = meas {
             if m.v_m_s.abs() > self.cfg.max_speed_m_s {
-                return Some(Fault::OverSpeed { v_m_s: m.v_m_s, limit_m_s: self.cfg.max_speed_m_s });
+                return Some(Fault::OverSpeed {
+                    v_m_s: m.v_m_s,
+                    limit_m_s: self.cfg.max_speed_m_s,
+                });
             }
             if m.omega_rad_s.abs() > self.cfg.max_roll_rate_rad_s {
                 return Some(Fault::OverRollRate {
@@ -273,7 +294,11 @@ impl SafetySupervisor {
             out.force_clamped = cmd.force_n.abs() > fmax;
             out.torque_clamped = cmd.torque_nm.abs() > tmax;
             // Soft start after enable/reset: ramp up over the same time as the fault ramp.
-            self.scale = if self.cfg.fault_ramp_s > 0.0 { (self.scale + dt_s / self.cfg.fault_ramp_s).min(1.0) } else { 1.0 };
+            self.scale = if self.cfg.fault_ramp_s > 0.0 {
+                (self.scale + dt_s / self.cfg.fault_ramp_s).min(1.0)
+            } else {
+                1.0
+            };
             out.wrench = Wrench {
                 force_n: cmd.force_n.clamp(-fmax, fmax) * self.scale,
                 torque_nm: cmd.torque_nm.clamp(-tmax, tmax) * self.scale,
@@ -281,10 +306,21 @@ impl SafetySupervisor {
             out.enable = true;
         } else {
             // Ramp the last output down to zero.
-            let step = if self.cfg.fault_ramp_s > 0.0 { dt_s / self.cfg.fault_ramp_s } else { 1.0 };
+            let step = if self.cfg.fault_ramp_s > 0.0 {
+                dt_s / self.cfg.fault_ramp_s
+            } else {
+                1.0
+            };
             self.scale = (self.scale - step).max(0.0);
-            let k = if self.scale > 0.0 { self.scale / (self.scale + step) } else { 0.0 };
-            out.wrench = Wrench { force_n: self.last_out.force_n * k, torque_nm: self.last_out.torque_nm * k };
+            let k = if self.scale > 0.0 {
+                self.scale / (self.scale + step)
+            } else {
+                0.0
+            };
+            out.wrench = Wrench {
+                force_n: self.last_out.force_n * k,
+                torque_nm: self.last_out.torque_nm * k,
+            };
             out.enable = out.wrench.force_n != 0.0 || out.wrench.torque_nm != 0.0;
         }
         self.last_out = out.wrench;

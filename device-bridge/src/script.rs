@@ -33,18 +33,18 @@ pub enum Profile {
     Ramp {
         /// Initial value.
         start: f64,
-        /// Slope [unit/s].
+        /// Slope \[unit/s\].
         rate_per_s: f64,
-        /// Ramp start [s].
+        /// Ramp start \[s\].
         #[serde(default)]
         t_start_s: f64,
-        /// Ramp end [s] (default: never).
+        /// Ramp end \[s\] (default: never).
         #[serde(default = "inf")]
         t_end_s: f64,
     },
-    /// Piecewise-linear through `[t_s, value]` points (strictly increasing t), held at the ends.
+    /// Piecewise-linear through `\[t_s, value\]` points (strictly increasing t), held at the ends.
     Table {
-        /// Points [t_s, value].
+        /// Points \[t_s, value\].
         points: Vec<[f64; 2]>,
     },
     /// `offset + amplitude·sin(2π f t + phase)`.
@@ -54,9 +54,9 @@ pub enum Profile {
         offset: f64,
         /// Amplitude.
         amplitude: f64,
-        /// Frequency [Hz].
+        /// Frequency \[Hz\].
         frequency_hz: f64,
-        /// Phase [rad].
+        /// Phase \[rad\].
         #[serde(default)]
         phase_rad: f64,
     },
@@ -77,10 +77,18 @@ impl Profile {
     pub fn eval(&self, t: f64) -> (f64, f64) {
         match self {
             Profile::Constant { value } => (*value, 0.0),
-            Profile::Ramp { start, rate_per_s, t_start_s, t_end_s } => {
+            Profile::Ramp {
+                start,
+                rate_per_s,
+                t_start_s,
+                t_end_s,
+            } => {
                 let tt = t.clamp(*t_start_s, *t_end_s) - t_start_s;
                 let moving = t > *t_start_s && t < *t_end_s;
-                (start + rate_per_s * tt, if moving { *rate_per_s } else { 0.0 })
+                (
+                    start + rate_per_s * tt,
+                    if moving { *rate_per_s } else { 0.0 },
+                )
             }
             Profile::Table { points } => {
                 if points.is_empty() {
@@ -98,7 +106,12 @@ impl Profile {
                 }
                 (points[points.len() - 1][1], 0.0)
             }
-            Profile::Sine { offset, amplitude, frequency_hz, phase_rad } => {
+            Profile::Sine {
+                offset,
+                amplitude,
+                frequency_hz,
+                phase_rad,
+            } => {
                 let w = std::f64::consts::TAU * frequency_hz;
                 let a = w * t + phase_rad;
                 (offset + amplitude * a.sin(), amplitude * w * a.cos())
@@ -116,18 +129,31 @@ impl Profile {
         };
         match self {
             Profile::Constant { value } => fin("value", *value),
-            Profile::Ramp { start, rate_per_s, t_start_s, t_end_s } => {
+            Profile::Ramp {
+                start,
+                rate_per_s,
+                t_start_s,
+                t_end_s,
+            } => {
                 fin("start", *start)?;
                 fin("rate_per_s", *rate_per_s)?;
                 fin("t_start_s", *t_start_s)?;
                 if t_end_s.is_nan() || *t_end_s < *t_start_s {
-                    return Err(range_err(&format!("{field}.t_end_s"), t_end_s, ">= t_start_s"));
+                    return Err(range_err(
+                        &format!("{field}.t_end_s"),
+                        t_end_s,
+                        ">= t_start_s",
+                    ));
                 }
                 Ok(())
             }
             Profile::Table { points } => {
                 if points.is_empty() {
-                    return Err(range_err(&format!("{field}.points"), "[]", "at least one [t_s, value] point"));
+                    return Err(range_err(
+                        &format!("{field}.points"),
+                        "[]",
+                        "at least one [t_s, value] point",
+                    ));
                 }
                 for (i, p) in points.iter().enumerate() {
                     fin(&format!("points[{i}]"), p[0])?;
@@ -142,12 +168,21 @@ impl Profile {
                 }
                 Ok(())
             }
-            Profile::Sine { offset, amplitude, frequency_hz, phase_rad } => {
+            Profile::Sine {
+                offset,
+                amplitude,
+                frequency_hz,
+                phase_rad,
+            } => {
                 fin("offset", *offset)?;
                 fin("amplitude", *amplitude)?;
                 fin("phase_rad", *phase_rad)?;
                 if !(frequency_hz.is_finite() && *frequency_hz >= 0.0 && *frequency_hz <= 100.0) {
-                    return Err(range_err(&format!("{field}.frequency_hz"), frequency_hz, "0 ..= 100"));
+                    return Err(range_err(
+                        &format!("{field}.frequency_hz"),
+                        frequency_hz,
+                        "0 ..= 100",
+                    ));
                 }
                 Ok(())
             }
@@ -159,10 +194,10 @@ impl Profile {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum HandMode {
-    /// Profiles are insertion [m] and roll [rad], through the hand coupling.
+    /// Profiles are insertion \[m\] and roll \[rad\], through the hand coupling.
     #[default]
     Position,
-    /// Profiles are force [N] and torque [N·m].
+    /// Profiles are force \[N\] and torque \[N·m\].
     Force,
 }
 
@@ -181,7 +216,8 @@ pub struct HandScript {
 impl HandScript {
     /// Parse and validate a TOML script.
     pub fn from_toml_str(s: &str) -> Result<Self> {
-        let h: HandScript = toml::from_str(s).map_err(|e| BridgeError::ConfigParse(e.to_string()))?;
+        let h: HandScript =
+            toml::from_str(s).map_err(|e| BridgeError::ConfigParse(e.to_string()))?;
         h.insertion.validate("insertion")?;
         h.roll.validate("roll")?;
         Ok(h)
@@ -192,8 +228,16 @@ impl HandScript {
         let (x, v) = self.insertion.eval(t);
         let (r, w) = self.roll.eval(t);
         match self.mode {
-            HandMode::Position => HandInput::Position { depth_m: x, roll_rad: r, v_m_s: v, omega_rad_s: w },
-            HandMode::Force => HandInput::Force { force_n: x, torque_nm: r },
+            HandMode::Position => HandInput::Position {
+                depth_m: x,
+                roll_rad: r,
+                v_m_s: v,
+                omega_rad_s: w,
+            },
+            HandMode::Force => HandInput::Force {
+                force_n: x,
+                torque_nm: r,
+            },
         }
     }
 }

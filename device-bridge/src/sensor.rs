@@ -37,7 +37,7 @@ impl Matrix6 {
         let mut a = self.0;
         let mut inv = Matrix6::identity().0;
         let scale = a.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
-        if !(scale > 0.0) || !scale.is_finite() {
+        if scale.is_nan() || scale <= 0.0 || !scale.is_finite() {
             return None;
         }
         for col in 0..6 {
@@ -78,8 +78,15 @@ pub struct XorShift64 {
 impl XorShift64 {
     /// Seeded generator; seed 0 is remapped to a fixed non-zero constant.
     pub fn new(seed: u64) -> Self {
-        let state = if seed == 0 { 0x9E37_79B9_7F4A_7C15 } else { seed };
-        Self { state, spare_normal: None }
+        let state = if seed == 0 {
+            0x9E37_79B9_7F4A_7C15
+        } else {
+            seed
+        };
+        Self {
+            state,
+            spare_normal: None,
+        }
     }
 
     /// Next 64 random bits.
@@ -111,12 +118,12 @@ impl XorShift64 {
     }
 }
 
-/// The physical six-axis wrench at the sensor origin: [Fx, Fy, Fz, Mx, My, Mz] [N, N·m].
+/// The physical six-axis wrench at the sensor origin: \[Fx, Fy, Fz, Mx, My, Mz\] \[N, N·m\].
 pub type Wrench6 = [f64; 6];
 
 /// Map the force the scope exerts on the rollers (axial force along sensor x, torque about
 /// the scope axis) to the six-axis wrench at the sensor origin, the scope axis running at
-/// height `h` [m] above it: M = r × F with r = (0, 0, h).
+/// height `h` \[m\] above it: M = r × F with r = (0, 0, h).
 pub fn scope_load_to_sensor_wrench(load_on_mechanism: Wrench, h: f64) -> Wrench6 {
     let fx = load_on_mechanism.force_n;
     [fx, 0.0, 0.0, load_on_mechanism.torque_nm, h * fx, 0.0]
@@ -133,8 +140,14 @@ pub struct ForceSensor {
 impl ForceSensor {
     /// Build from a validated configuration (the calibration matrix must be invertible).
     pub fn new(cfg: &ForceSensorConfig) -> Self {
-        let c_inv = Matrix6(cfg.calibration).inverse().expect("validated calibration is invertible");
-        Self { cfg: cfg.clone(), c_inv, rng: XorShift64::new(cfg.noise_seed) }
+        let c_inv = Matrix6(cfg.calibration)
+            .inverse()
+            .expect("validated calibration is invertible");
+        Self {
+            cfg: cfg.clone(),
+            c_inv,
+            rng: XorShift64::new(cfg.noise_seed),
+        }
     }
 
     /// Raw channel counts for the true wrench `w` at the sensor origin.
@@ -143,7 +156,9 @@ impl ForceSensor {
         let fs = self.cfg.full_scale_counts as f64;
         let mut raw = [0i32; 6];
         for i in 0..6 {
-            let x = ideal[i] + self.cfg.offset_counts[i] + self.cfg.noise_std_counts[i] * self.rng.next_normal();
+            let x = ideal[i]
+                + self.cfg.offset_counts[i]
+                + self.cfg.noise_std_counts[i] * self.rng.next_normal();
             raw[i] = x.round().clamp(-fs, fs) as i32;
         }
         raw
@@ -153,11 +168,11 @@ impl ForceSensor {
 /// Host-side conversion of raw counts to SI: w = C·(raw − tare_offset).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ForceCalibration {
-    /// Calibration matrix C [N or N·m per count].
+    /// Calibration matrix C \[N or N·m per count\].
     pub matrix: Matrix6,
-    /// Zero-load offset determined by taring [counts].
+    /// Zero-load offset determined by taring \[counts\].
     pub offset_counts: [f64; 6],
-    /// Scope-axis height above the sensor origin [m].
+    /// Scope-axis height above the sensor origin \[m\].
     pub scope_axis_height_m: f64,
     tare_sum: [f64; 6],
     tare_n: u32,
@@ -175,7 +190,7 @@ impl ForceCalibration {
         }
     }
 
-    /// Six-axis wrench [N, N·m] at the sensor origin.
+    /// Six-axis wrench \[N, N·m\] at the sensor origin.
     pub fn wrench6(&self, raw: &[i32; 6]) -> Wrench6 {
         let mut d = [0.0; 6];
         for i in 0..6 {
@@ -184,11 +199,14 @@ impl ForceCalibration {
         self.matrix.mul_vec(&d)
     }
 
-    /// The load the scope puts on the mechanism: axial force Fx [N] and roll torque Mx [N·m].
+    /// The load the scope puts on the mechanism: axial force Fx \[N\] and roll torque Mx \[N·m\].
     /// In quasi-statics this is the trainee's push and twist.
     pub fn scope_load(&self, raw: &[i32; 6]) -> Wrench {
         let w = self.wrench6(raw);
-        Wrench { force_n: w[0], torque_nm: w[3] }
+        Wrench {
+            force_n: w[0],
+            torque_nm: w[3],
+        }
     }
 
     /// Restart taring.
@@ -199,8 +217,8 @@ impl ForceCalibration {
 
     /// Add one unloaded sample; returns the number collected so far.
     pub fn add_tare_sample(&mut self, raw: &[i32; 6]) -> u32 {
-        for i in 0..6 {
-            self.tare_sum[i] += raw[i] as f64;
+        for (sum, r) in self.tare_sum.iter_mut().zip(raw) {
+            *sum += *r as f64;
         }
         self.tare_n += 1;
         self.tare_n
@@ -226,24 +244,28 @@ pub struct Encoders {
 }
 
 impl Encoders {
-    /// Encoders for a scope of radius `scope_radius_m` [m].
+    /// Encoders for a scope of radius `scope_radius_m` \[m\].
     pub fn new(cfg: &EncoderConfig, scope_radius_m: f64) -> Self {
-        Self { cfg: cfg.clone(), scope_radius_m }
+        Self {
+            cfg: cfg.clone(),
+            scope_radius_m,
+        }
     }
 
-    /// Insertion resolution [m per count] = 2π·r_wheel / counts_per_rev.
+    /// Insertion resolution \[m per count\] = 2π·r_wheel / counts_per_rev.
     pub fn insertion_m_per_count(&self) -> f64 {
-        std::f64::consts::TAU * self.cfg.insertion_wheel_radius_m / self.cfg.insertion_counts_per_rev as f64
+        std::f64::consts::TAU * self.cfg.insertion_wheel_radius_m
+            / self.cfg.insertion_counts_per_rev as f64
     }
 
-    /// Roll resolution [rad of scope roll per count]: the wheel rolls on the scope surface,
+    /// Roll resolution \[rad of scope roll per count\]: the wheel rolls on the scope surface,
     /// so one count is 2π·r_wheel/(cpr·r_s).
     pub fn roll_rad_per_count(&self) -> f64 {
         std::f64::consts::TAU * self.cfg.roll_wheel_radius_m
             / (self.cfg.roll_counts_per_rev as f64 * self.scope_radius_m)
     }
 
-    /// Quantised counts [insertion, roll] for the true depth [m] and roll [rad] (floor, i.e.
+    /// Quantised counts \[insertion, roll\] for the true depth \[m\] and roll \[rad\] (floor, i.e.
     /// the count changes on an edge).
     pub fn counts(&self, depth_m: f64, roll_rad: f64) -> [i64; 2] {
         [
@@ -252,7 +274,7 @@ impl Encoders {
         ]
     }
 
-    /// Depth [m] and roll [rad] of `counts` relative to the `zero` counts latched at start-up.
+    /// Depth \[m\] and roll \[rad\] of `counts` relative to the `zero` counts latched at start-up.
     pub fn position(&self, counts: [i64; 2], zero: [i64; 2]) -> (f64, f64) {
         (
             (counts[0] - zero[0]) as f64 * self.insertion_m_per_count(),

@@ -41,8 +41,8 @@ use crate::motor::DcMotor;
 use crate::roller::{Kinematics, ScopeRates, Wrench};
 
 /// Minimum added damping for a passive sampled virtual wall: `K·T/2 + |B|`
-/// (Colgate & Brown), with K the wall stiffness [N/m or N·m/rad], T the sample period [s] and B
-/// the model's own (possibly negative) damping [N·s/m or N·m·s/rad].
+/// (Colgate & Brown), with K the wall stiffness \[N/m or N·m/rad\], T the sample period \[s\] and B
+/// the model's own (possibly negative) damping \[N·s/m or N·m·s/rad\].
 #[must_use]
 pub fn passivity_damping_bound(stiffness: f64, period_s: f64, model_damping: f64) -> f64 {
     stiffness.abs() * period_s / 2.0 + model_damping.abs()
@@ -58,7 +58,10 @@ pub struct LowPass {
 impl LowPass {
     /// Filter with cut-off `cutoff_hz` sampled every `dt_s`.
     pub fn new(cutoff_hz: f64, dt_s: f64) -> Self {
-        Self { alpha: 1.0 - (-std::f64::consts::TAU * cutoff_hz * dt_s).exp(), y: None }
+        Self {
+            alpha: 1.0 - (-std::f64::consts::TAU * cutoff_hz * dt_s).exp(),
+            y: None,
+        }
     }
 
     /// Feed one sample; the first sample initialises the output.
@@ -90,9 +93,12 @@ pub struct VelocityEstimator {
 }
 
 impl VelocityEstimator {
-    /// Estimator with the given cut-off [Hz] at the nominal sample period [s].
+    /// Estimator with the given cut-off \[Hz\] at the nominal sample period \[s\].
     pub fn new(cutoff_hz: f64, dt_s: f64) -> Self {
-        Self { filter: LowPass::new(cutoff_hz, dt_s), last: None }
+        Self {
+            filter: LowPass::new(cutoff_hz, dt_s),
+            last: None,
+        }
     }
 
     /// Feed position `x` at time `t_s`; returns the filtered velocity.
@@ -113,17 +119,17 @@ impl VelocityEstimator {
 /// What the host knows about the scope after one rig frame, in SI.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Measurement {
-    /// Rig time of the frame [s].
+    /// Rig time of the frame \[s\].
     pub t_s: f64,
-    /// Insertion depth from the encoder, relative to start-up zero [m].
+    /// Insertion depth from the encoder, relative to start-up zero \[m\].
     pub depth_m: f64,
-    /// Roll from the encoder, relative to start-up zero [rad].
+    /// Roll from the encoder, relative to start-up zero \[rad\].
     pub roll_rad: f64,
-    /// Filtered insertion speed [m/s].
+    /// Filtered insertion speed \[m/s\].
     pub v_m_s: f64,
-    /// Filtered roll rate [rad/s].
+    /// Filtered roll rate \[rad/s\].
     pub omega_rad_s: f64,
-    /// Filtered load of the scope on the mechanism (≈ the trainee's push and twist) [N, N·m].
+    /// Filtered load of the scope on the mechanism (≈ the trainee's push and twist) \[N, N·m\].
     pub load: Wrench,
 }
 
@@ -133,27 +139,27 @@ pub struct Measurement {
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[allow(non_snake_case)]
 pub struct LocalModel {
-    /// Model time of the update [s] (same clock as the servo's `now`).
+    /// Model time of the update \[s\] (same clock as the servo's `now`).
     pub t_s: f64,
-    /// Depth the model was evaluated at [m].
+    /// Depth the model was evaluated at \[m\].
     pub depth_m: f64,
-    /// Roll the model was evaluated at [rad].
+    /// Roll the model was evaluated at \[rad\].
     pub roll_rad: f64,
-    /// Axial force on the scope F0 [N].
+    /// Axial force on the scope F0 \[N\].
     pub force_n: f64,
-    /// Torque on the scope T0 [N·m].
+    /// Torque on the scope T0 \[N·m\].
     pub torque_nm: f64,
-    /// ∂F/∂depth [N/m].
+    /// ∂F/∂depth \[N/m\].
     pub dF_ddepth: f64,
-    /// ∂F/∂roll [N/rad].
+    /// ∂F/∂roll \[N/rad\].
     pub dF_droll: f64,
-    /// ∂T/∂depth [N·m/m].
+    /// ∂T/∂depth \[N·m/m\].
     pub dT_ddepth: f64,
-    /// ∂T/∂roll [N·m/rad].
+    /// ∂T/∂roll \[N·m/rad\].
     pub dT_droll: f64,
-    /// The model's own insertion damping B, rendered as −B·v [N·s/m] (0 if none).
+    /// The model's own insertion damping B, rendered as −B·v \[N·s/m\] (0 if none).
     pub damping_n_s_per_m: f64,
-    /// The model's own roll damping, rendered as −B_r·ω [N·m·s/rad] (0 if none).
+    /// The model's own roll damping, rendered as −B_r·ω \[N·m·s/rad\] (0 if none).
     pub roll_damping_nm_s_per_rad: f64,
 }
 
@@ -169,12 +175,12 @@ impl LocalModel {
         }
     }
 
-    /// Local insertion stiffness K = |∂F/∂depth| [N/m].
+    /// Local insertion stiffness K = |∂F/∂depth| \[N/m\].
     pub fn insertion_stiffness(&self) -> f64 {
         self.dF_ddepth.abs()
     }
 
-    /// Local roll stiffness |∂T/∂roll| [N·m/rad].
+    /// Local roll stiffness |∂T/∂roll| \[N·m/rad\].
     pub fn roll_stiffness(&self) -> f64 {
         self.dT_droll.abs()
     }
@@ -190,25 +196,31 @@ pub trait HapticModel {
 /// torsional spring about `roll_center_rad`). For tests and bring-up.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SpringWall {
-    /// Wall depth [m].
+    /// Wall depth \[m\].
     pub wall_depth_m: f64,
-    /// Wall stiffness [N/m].
+    /// Wall stiffness \[N/m\].
     pub stiffness_n_per_m: f64,
-    /// Torsional stiffness [N·m/rad] (0: no roll resistance).
+    /// Torsional stiffness \[N·m/rad\] (0: no roll resistance).
     pub roll_stiffness_nm_per_rad: f64,
-    /// Centre of the torsional spring [rad].
+    /// Centre of the torsional spring \[rad\].
     pub roll_center_rad: f64,
     /// Number of updates served (for multirate tests).
     pub updates: u64,
 }
 
 impl SpringWall {
-    /// Wall at `wall_depth_m` with stiffness `k` [N/m] and no roll spring.
+    /// Wall at `wall_depth_m` with stiffness `k` \[N/m\] and no roll spring.
     pub fn new(wall_depth_m: f64, k: f64) -> Self {
-        Self { wall_depth_m, stiffness_n_per_m: k, roll_stiffness_nm_per_rad: 0.0, roll_center_rad: 0.0, updates: 0 }
+        Self {
+            wall_depth_m,
+            stiffness_n_per_m: k,
+            roll_stiffness_nm_per_rad: 0.0,
+            roll_center_rad: 0.0,
+            updates: 0,
+        }
     }
 
-    /// Exact force at `depth_m` [N].
+    /// Exact force at `depth_m` \[N\].
     pub fn force_at(&self, depth_m: f64) -> f64 {
         if depth_m > self.wall_depth_m {
             -self.stiffness_n_per_m * (depth_m - self.wall_depth_m)
@@ -241,11 +253,11 @@ impl HapticModel for SpringWall {
 /// Parameters of the elastic mode.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ElasticParams {
-    /// Depth at which the scope touches the virtual colon [m].
+    /// Depth at which the scope touches the virtual colon \[m\].
     pub contact_depth_m: f64,
-    /// Virtual spring stiffness beyond the contact [N/m].
+    /// Virtual spring stiffness beyond the contact \[N/m\].
     pub stiffness_n_per_m: f64,
-    /// Optional torsional spring about the roll at mode entry [N·m/rad] (0: free roll).
+    /// Optional torsional spring about the roll at mode entry \[N·m/rad\] (0: free roll).
     pub roll_stiffness_nm_per_rad: f64,
 }
 
@@ -265,9 +277,17 @@ pub enum ServoMode {
 enum Env {
     None,
     /// Wall at `x_c`: a Kelvin–Voigt element acting while x > x_c only.
-    Wall { x_c: f64, k: f64, b: f64 },
+    Wall {
+        x_c: f64,
+        k: f64,
+        b: f64,
+    },
     /// Two-sided spring about `x_c`.
-    Spring { x_c: f64, k: f64, b: f64 },
+    Spring {
+        x_c: f64,
+        k: f64,
+        b: f64,
+    },
 }
 
 /// One axis of the admittance (model) + PID position servo.
@@ -378,19 +398,23 @@ impl ImpedanceRenderer {
         self.model.as_ref()
     }
 
-    /// Passivity bounds (K·T/2 + |B|) [insertion N·s/m, roll N·m·s/rad] for the current model.
+    /// Passivity bounds (K·T/2 + |B|) \[insertion N·s/m, roll N·m·s/rad\] for the current model.
     pub fn passivity_bound(&self) -> (f64, f64) {
-        self.model.map(|m| Self::bounds_for(&m, self.period_s)).unwrap_or((0.0, 0.0))
+        self.model
+            .map(|m| Self::bounds_for(&m, self.period_s))
+            .unwrap_or((0.0, 0.0))
     }
 
-    /// Added damping actually rendered [insertion N·s/m, roll N·m·s/rad].
+    /// Added damping actually rendered \[insertion N·s/m, roll N·m·s/rad\].
     pub fn damping(&self) -> (f64, f64) {
         (self.b, self.b_roll)
     }
 
     /// Wrench the rollers should exert on the scope now.
     pub fn render(&self, meas: &Measurement) -> Wrench {
-        let Some(m) = self.model else { return Wrench::default() };
+        let Some(m) = self.model else {
+            return Wrench::default();
+        };
         let w = m.evaluate(meas.depth_m, meas.roll_rad);
         Wrench {
             force_n: w.force_n - (m.damping_n_s_per_m + self.b) * meas.v_m_s,
@@ -456,11 +480,14 @@ impl Servo {
             roll_center_rad: 0.0,
             imp: ImpedanceRenderer::new(cfg),
             synced: false,
-            traction_limit: Wrench { force_n: f_lim, torque_nm: t_lim },
+            traction_limit: Wrench {
+                force_n: f_lim,
+                torque_nm: t_lim,
+            },
         }
     }
 
-    /// Output limit of the position loop [N, N·m] (fraction of the static roller traction).
+    /// Output limit of the position loop \[N, N·m\] (fraction of the static roller traction).
     pub fn traction_limit(&self) -> Wrench {
         self.traction_limit
     }
@@ -494,12 +521,12 @@ impl Servo {
         &self.imp
     }
 
-    /// Theoretical (model) depth x_t [m] and roll [rad].
+    /// Theoretical (model) depth x_t \[m\] and roll \[rad\].
     pub fn theoretical_position(&self) -> (f64, f64) {
         (self.lin.x_t, self.rot.x_t)
     }
 
-    /// One servo tick of length `h` [s]: the wrench the rollers should exert on the scope.
+    /// One servo tick of length `h` \[s\]: the wrench the rollers should exert on the scope.
     pub fn update(&mut self, meas: &Measurement, h: f64) -> Wrench {
         if !self.synced {
             self.lin.resync(meas.depth_m, meas.v_m_s);
@@ -515,9 +542,17 @@ impl Servo {
                 let bl = 2.0 * zeta * (p.stiffness_n_per_m * self.lin.m).sqrt();
                 let br = 2.0 * zeta * (p.roll_stiffness_nm_per_rad * self.rot.m).sqrt();
                 (
-                    Env::Wall { x_c: p.contact_depth_m, k: p.stiffness_n_per_m, b: bl },
+                    Env::Wall {
+                        x_c: p.contact_depth_m,
+                        k: p.stiffness_n_per_m,
+                        b: bl,
+                    },
                     if p.roll_stiffness_nm_per_rad > 0.0 {
-                        Env::Spring { x_c: self.roll_center_rad, k: p.roll_stiffness_nm_per_rad, b: br }
+                        Env::Spring {
+                            x_c: self.roll_center_rad,
+                            k: p.roll_stiffness_nm_per_rad,
+                            b: br,
+                        }
                     } else {
                         Env::None
                     },
@@ -525,8 +560,16 @@ impl Servo {
             }
         };
         Wrench {
-            force_n: self.lin.step(h, meas.load.force_n, meas.depth_m, meas.v_m_s, env_l),
-            torque_nm: self.rot.step(h, meas.load.torque_nm, meas.roll_rad, meas.omega_rad_s, env_r),
+            force_n: self
+                .lin
+                .step(h, meas.load.force_n, meas.depth_m, meas.v_m_s, env_l),
+            torque_nm: self.rot.step(
+                h,
+                meas.load.torque_nm,
+                meas.roll_rad,
+                meas.omega_rad_s,
+                env_r,
+            ),
         }
     }
 }
@@ -543,15 +586,21 @@ pub struct Actuation {
 impl Actuation {
     /// From the rig configuration.
     pub fn new(cfg: &RigConfig) -> Self {
-        Self { kin: Kinematics::new(cfg), motors: [cfg.motors.linear.clone(), cfg.motors.rotary.clone()] }
+        Self {
+            kin: Kinematics::new(cfg),
+            motors: [cfg.motors.linear.clone(), cfg.motors.rotary.clone()],
+        }
     }
 
-    /// Voltages [linear, rotary] [V], clamped to the supply.
+    /// Voltages \[linear, rotary\] \[V\], clamped to the supply.
     pub fn voltages(&self, cmd: Wrench, rates: ScopeRates) -> [f64; 2] {
         let tau = self.kin.motor_torques_from_wrench(cmd);
         let wm = self.kin.motor_speeds(rates);
         [0, 1].map(|i| {
-            DcMotor::clamp_voltage(&self.motors[i], DcMotor::voltage_for_torque(&self.motors[i], tau[i], wm[i]))
+            DcMotor::clamp_voltage(
+                &self.motors[i],
+                DcMotor::voltage_for_torque(&self.motors[i], tau[i], wm[i]),
+            )
         })
     }
 }

@@ -46,16 +46,30 @@ impl UdpTransport {
     /// Listen on `addr` ("127.0.0.1:0" picks an ephemeral port); no peer yet.
     pub fn bind(addr: &str) -> Result<Self> {
         let socket = UdpSocket::bind(resolve(addr)?)?;
-        Ok(Self { socket, peer: None, last_source: None, nonblocking: false })
+        Ok(Self {
+            socket,
+            peer: None,
+            last_source: None,
+            nonblocking: false,
+        })
     }
 
     /// Bind an ephemeral local port on the same family as `peer` and send to `peer`.
     pub fn connect(peer: &str) -> Result<Self> {
         let peer = resolve(peer)?;
-        let local = if peer.is_ipv4() { "0.0.0.0:0" } else { "[::]:0" };
+        let local = if peer.is_ipv4() {
+            "0.0.0.0:0"
+        } else {
+            "[::]:0"
+        };
         let socket = UdpSocket::bind(local)?;
         socket.connect(peer)?;
-        Ok(Self { socket, peer: Some(peer), last_source: None, nonblocking: false })
+        Ok(Self {
+            socket,
+            peer: Some(peer),
+            last_source: None,
+            nonblocking: false,
+        })
     }
 
     /// Local address (to learn the ephemeral port).
@@ -84,11 +98,22 @@ impl UdpTransport {
 impl Transport for UdpTransport {
     fn send(&mut self, frame: &[u8]) -> Result<()> {
         let Some(peer) = self.peer else { return Ok(()) };
-        let r = if self.socket.peer_addr().is_ok() { self.socket.send(frame) } else { self.socket.send_to(frame, peer) };
+        let r = if self.socket.peer_addr().is_ok() {
+            self.socket.send(frame)
+        } else {
+            self.socket.send_to(frame, peer)
+        };
         match r {
             Ok(_) => Ok(()),
             // A host not (yet) listening: the datagram is lost, like any other.
-            Err(e) if matches!(e.kind(), ErrorKind::ConnectionRefused | ErrorKind::WouldBlock) => Ok(()),
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    ErrorKind::ConnectionRefused | ErrorKind::WouldBlock
+                ) =>
+            {
+                Ok(())
+            }
             Err(e) => Err(e.into()),
         }
     }
@@ -109,7 +134,11 @@ impl Transport for UdpTransport {
                 }
                 Err(e) if e.kind() == ErrorKind::WouldBlock => {}
                 // ICMP port unreachable from an earlier send: not a receive error.
-                Err(e) if matches!(e.kind(), ErrorKind::ConnectionRefused | ErrorKind::Interrupted) => {}
+                Err(e)
+                    if matches!(
+                        e.kind(),
+                        ErrorKind::ConnectionRefused | ErrorKind::Interrupted
+                    ) => {}
                 Err(e) => return Err(e.into()),
             }
             let now = Instant::now();
@@ -137,20 +166,28 @@ pub struct SerialTransport {
 
 impl std::fmt::Debug for SerialTransport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("SerialTransport").field("port", &self.port.name()).finish_non_exhaustive()
+        f.debug_struct("SerialTransport")
+            .field("port", &self.port.name())
+            .finish_non_exhaustive()
     }
 }
 
 impl SerialTransport {
     /// Open `path` (e.g. /dev/ttyACM0) at `baud`, 8N1, no flow control.
     pub fn open(path: &str, baud: u32) -> Result<Self> {
-        let port = serialport::new(path, baud).timeout(Duration::from_millis(1)).open()?;
+        let port = serialport::new(path, baud)
+            .timeout(Duration::from_millis(1))
+            .open()?;
         Ok(Self::from_port(port))
     }
 
     /// Wrap an already opened port (e.g. one end of a pseudo-terminal pair in tests).
     pub fn from_port(port: Box<dyn serialport::SerialPort>) -> Self {
-        Self { port, decoder: SlipDecoder::new(), pending: VecDeque::new() }
+        Self {
+            port,
+            decoder: SlipDecoder::new(),
+            pending: VecDeque::new(),
+        }
     }
 
     /// Frames dropped by the SLIP layer (overflow, bad escape).
@@ -175,7 +212,8 @@ impl Transport for SerialTransport {
                 return Ok(Some(n));
             }
             let left = deadline.saturating_duration_since(Instant::now());
-            self.port.set_timeout(left.max(Duration::from_micros(100)))?;
+            self.port
+                .set_timeout(left.max(Duration::from_micros(100)))?;
             match self.port.read(&mut chunk) {
                 Ok(0) => {}
                 Ok(n) => {
@@ -184,7 +222,11 @@ impl Transport for SerialTransport {
                     self.pending.extend(out);
                     continue;
                 }
-                Err(e) if matches!(e.kind(), ErrorKind::TimedOut | ErrorKind::WouldBlock | ErrorKind::Interrupted) => {}
+                Err(e)
+                    if matches!(
+                        e.kind(),
+                        ErrorKind::TimedOut | ErrorKind::WouldBlock | ErrorKind::Interrupted
+                    ) => {}
                 Err(e) => return Err(e.into()),
             }
             if Instant::now() >= deadline {
@@ -218,7 +260,11 @@ impl Transport for MemoryTransport {
     }
 
     fn recv_into(&mut self, buf: &mut [u8], timeout: Duration) -> Result<Option<usize>> {
-        let r = if timeout.is_zero() { self.rx.try_recv().ok() } else { self.rx.recv_timeout(timeout).ok() };
+        let r = if timeout.is_zero() {
+            self.rx.try_recv().ok()
+        } else {
+            self.rx.recv_timeout(timeout).ok()
+        };
         Ok(r.map(|f| {
             let n = f.len().min(buf.len());
             buf[..n].copy_from_slice(&f[..n]);
@@ -228,13 +274,17 @@ impl Transport for MemoryTransport {
 }
 
 /// Open the host side of a transport from an address:
-/// `udp://HOST:PORT` or `serial:///dev/PATH[?baud=N]` (default 921600 baud).
+/// `udp://HOST:PORT` or `serial:///dev/PATH\[?baud=N\]` (default 921600 baud).
 pub fn open_host_transport(addr: &str) -> Result<Box<dyn Transport>> {
     if let Some(rest) = addr.strip_prefix("udp://") {
         Ok(Box::new(UdpTransport::connect(rest)?))
     } else if let Some(rest) = addr.strip_prefix("serial://") {
         let (path, baud) = match rest.split_once("?baud=") {
-            Some((p, b)) => (p, b.parse::<u32>().map_err(|_| BridgeError::Address(addr.to_owned()))?),
+            Some((p, b)) => (
+                p,
+                b.parse::<u32>()
+                    .map_err(|_| BridgeError::Address(addr.to_owned()))?,
+            ),
             None => (rest, 921_600),
         };
         if path.is_empty() {

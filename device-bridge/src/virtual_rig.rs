@@ -23,16 +23,22 @@ pub struct VirtualRigStats {
     pub rx: RxCounters,
     /// Ticks that started more than one period late (deadline re-based).
     pub overruns: u64,
-    /// Largest lateness of a tick [s].
+    /// Largest lateness of a tick \[s\].
     pub max_lateness_s: f64,
-    /// Simulated time at the end [s].
+    /// Simulated time at the end \[s\].
     pub sim_time_s: f64,
     /// Times the firmware command watchdog fired.
     pub command_timeouts: u64,
 }
 
 /// Build the status frame the firmware would send for plant outputs `out`.
-pub fn status_from_outputs(out: &RigOutputs, seq: u32, flags: u32, fault_code: u16, last_command_seq: u32) -> StatusFrame {
+pub fn status_from_outputs(
+    out: &RigOutputs,
+    seq: u32,
+    flags: u32,
+    fault_code: u16,
+    last_command_seq: u32,
+) -> StatusFrame {
     let mut f = flags;
     for (i, s) in out.slipping.iter().enumerate() {
         if *s {
@@ -102,7 +108,9 @@ impl VirtualRig {
 
     /// Handle one received datagram; true if it was a valid command (and was applied).
     pub fn handle_bytes(&mut self, bytes: &[u8]) -> bool {
-        let Ok(Frame::Command(c)) = self.rx.accept(bytes) else { return false };
+        let Ok(Frame::Command(c)) = self.rx.accept(bytes) else {
+            return false;
+        };
         let t = self.rig.time_s();
         let rising = c.flags & !self.prev_flags;
         self.prev_flags = c.flags;
@@ -115,11 +123,17 @@ impl VirtualRig {
         }
         if rising & CMD_ZERO_ENCODERS != 0 {
             let s = self.rig.scope_state();
-            self.zero = crate::sensor::Encoders::new(&self.rig.config().encoders, self.rig.config().scope.radius_m())
-                .counts(s.depth_m, s.roll_rad);
+            self.zero = crate::sensor::Encoders::new(
+                &self.rig.config().encoders,
+                self.rig.config().scope.radius_m(),
+            )
+            .counts(s.depth_m, s.roll_rad);
         }
         self.voltages = [c.motor_voltage_v[0] as f64, c.motor_voltage_v[1] as f64];
-        self.enable = [c.flags & CMD_ENABLE_LINEAR != 0, c.flags & CMD_ENABLE_ROTARY != 0];
+        self.enable = [
+            c.flags & CMD_ENABLE_LINEAR != 0,
+            c.flags & CMD_ENABLE_ROTARY != 0,
+        ];
         true
     }
 
@@ -132,12 +146,19 @@ impl VirtualRig {
                 self.timeouts += 1;
             }
         }
-        let energised = if self.fault == FAULT_NONE { self.enable } else { [false; 2] };
+        let energised = if self.fault == FAULT_NONE {
+            self.enable
+        } else {
+            [false; 2]
+        };
         self.rig.set_motor_enabled(energised);
         let v = [0, 1].map(|i| if energised[i] { self.voltages[i] } else { 0.0 });
         let hand = self.script.input_at(t + dt_s);
         let mut out = self.rig.step(dt_s, v, hand);
-        out.encoder_counts = [out.encoder_counts[0] - self.zero[0], out.encoder_counts[1] - self.zero[1]];
+        out.encoder_counts = [
+            out.encoder_counts[0] - self.zero[0],
+            out.encoder_counts[1] - self.zero[1],
+        ];
         let mut flags = 0;
         if energised[0] {
             flags |= STATUS_LINEAR_ENABLED;

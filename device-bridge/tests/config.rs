@@ -10,7 +10,11 @@ fn default_is_valid_and_round_trips_through_toml() {
     c.validate().unwrap();
     let s = c.to_toml_string();
     assert_eq!(RigConfig::from_toml_str(&s).unwrap(), c);
-    assert_eq!(RigConfig::from_toml_str("").unwrap(), c, "empty file = all defaults");
+    assert_eq!(
+        RigConfig::from_toml_str("").unwrap(),
+        c,
+        "empty file = all defaults"
+    );
 }
 
 #[test]
@@ -22,7 +26,11 @@ fn example_rig_toml_parses_and_equals_defaults() {
 
 fn range_field(r: Result<RigConfig, BridgeError>) -> (String, String, String) {
     match r {
-        Err(BridgeError::ConfigRange { field, value, allowed }) => (field, value, allowed),
+        Err(BridgeError::ConfigRange {
+            field,
+            value,
+            allowed,
+        }) => (field, value, allowed),
         other => panic!("expected a range error, got {other:?}"),
     }
 }
@@ -33,13 +41,20 @@ fn scope_diameter_ranges() {
         RigConfig::from_toml_str(&format!("[scope]\ndiameter_m = {ok}\n")).unwrap();
     }
     for bad in [0.005, 0.0019, 0.025, 0.0, -0.01, 0.0035] {
-        let (f, v, a) = range_field(RigConfig::from_toml_str(&format!("[scope]\ndiameter_m = {bad}\n")));
+        let (f, v, a) = range_field(RigConfig::from_toml_str(&format!(
+            "[scope]\ndiameter_m = {bad}\n"
+        )));
         assert_eq!(f, "scope.diameter_m");
         assert_eq!(v.parse::<f64>().unwrap(), bad);
         assert!(a.contains("endoscope") && a.contains("catheter"), "{a}");
     }
-    let e = RigConfig::from_toml_str("[scope]\ndiameter_m = 0.005\n").unwrap_err().to_string();
-    assert!(e.contains("scope.diameter_m") && e.contains("0.005") && e.contains("0.008 ..= 0.024"), "{e}");
+    let e = RigConfig::from_toml_str("[scope]\ndiameter_m = 0.005\n")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("scope.diameter_m") && e.contains("0.005") && e.contains("0.008 ..= 0.024"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -66,7 +81,11 @@ fn bad_values_name_field_value_and_range() {
 
 #[test]
 fn unknown_fields_are_errors() {
-    for t in ["[scope]\ndiameter = 0.01\n", "[nonsense]\n", "[motors.linear]\ngear = 3\n"] {
+    for t in [
+        "[scope]\ndiameter = 0.01\n",
+        "[nonsense]\n",
+        "[motors.linear]\ngear = 3\n",
+    ] {
         match RigConfig::from_toml_str(t) {
             Err(BridgeError::ConfigParse(m)) => assert!(m.contains("unknown"), "{m}"),
             other => panic!("{t}: {other:?}"),
@@ -96,8 +115,20 @@ frequency_hz = 0.5
         other => panic!("{other:?}"),
     }
     let f = HandScript::from_toml_str("mode = \"force\"\n[insertion]\nkind = \"ramp\"\nstart = 0.0\nrate_per_s = 2.0\nt_end_s = 1.0\n").unwrap();
-    assert_eq!(f.input_at(3.0), ves_device_bridge::HandInput::Force { force_n: 2.0, torque_nm: 0.0 });
-    let e = HandScript::from_toml_str("[insertion]\nkind = \"table\"\npoints = [[1.0, 0.0], [0.5, 1.0]]\n").unwrap_err();
+    assert_eq!(
+        f.input_at(3.0),
+        ves_device_bridge::HandInput::Force {
+            force_n: 2.0,
+            torque_nm: 0.0
+        }
+    );
+    let e = HandScript::from_toml_str(
+        "[insertion]\nkind = \"table\"\npoints = [[1.0, 0.0], [0.5, 1.0]]\n",
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("insertion.points[1][0]"), "{e}");
-    assert!(HandScript::from_toml_str("[insertion]\nkind = \"constant\"\nvalue = 1.0\nextra = 2\n").is_err());
+    assert!(HandScript::from_toml_str(
+        "[insertion]\nkind = \"constant\"\nvalue = 1.0\nextra = 2\n"
+    )
+    .is_err());
 }

@@ -26,10 +26,22 @@ fn fig8a_free_mode_reactive_force_is_small() {
         r.peak_hand_force_n,
         r.max_grip_compression_m * 1e3
     );
-    assert!(r.rms_hand_force_n < 0.1, "RMS hand force {}", r.rms_hand_force_n);
-    assert!(r.rms_measured_force_n < 0.1, "RMS measured force {}", r.rms_measured_force_n);
+    assert!(
+        r.rms_hand_force_n < 0.1,
+        "RMS hand force {}",
+        r.rms_hand_force_n
+    );
+    assert!(
+        r.rms_measured_force_n < 0.1,
+        "RMS measured force {}",
+        r.rms_measured_force_n
+    );
     let last = r.samples.last().unwrap();
-    assert!((last.scope_depth_m - 0.10).abs() < 1e-3, "scope followed the hand: {}", last.scope_depth_m);
+    assert!(
+        (last.scope_depth_m - 0.10).abs() < 1e-3,
+        "scope followed the hand: {}",
+        last.scope_depth_m
+    );
 }
 
 /// Fig. 8(b): elastic mode for k = 100, 200, 400 N/m without slip. Requirements: fitted slope
@@ -41,8 +53,11 @@ fn fig8b_elastic_mode_is_linear_and_returns() {
     let curves = fig8::elastic_mode(&p).unwrap();
     fig8::write_elastic_csv(&out_dir().join("elastic_mode.csv"), &curves).unwrap();
     for c in &curves {
-        fig8::write_samples_csv(&out_dir().join(format!("elastic_k{}.csv", c.stiffness_n_per_m)), &c.samples)
-            .unwrap();
+        fig8::write_samples_csv(
+            &out_dir().join(format!("elastic_k{}.csv", c.stiffness_n_per_m)),
+            &c.samples,
+        )
+        .unwrap();
         eprintln!(
             "elastic k={} N/m: slope {:.2} N/m ({:+.2} %), max line deviation {:.3} N ({:.2} %), slip {}, return error {:+.3} mm",
             c.stiffness_n_per_m,
@@ -53,9 +68,19 @@ fn fig8b_elastic_mode_is_linear_and_returns() {
             c.any_slip,
             c.return_error_m * 1e3
         );
-        assert!(c.slope_error_rel.abs() < 0.05, "k={} slope {}", c.stiffness_n_per_m, c.fitted_slope_n_per_m);
+        assert!(
+            c.slope_error_rel.abs() < 0.05,
+            "k={} slope {}",
+            c.stiffness_n_per_m,
+            c.fitted_slope_n_per_m
+        );
         assert!(!c.any_slip, "k={} slipped", c.stiffness_n_per_m);
-        assert!(c.return_error_m.abs() < 5e-4, "k={} return error {}", c.stiffness_n_per_m, c.return_error_m);
+        assert!(
+            c.return_error_m.abs() < 5e-4,
+            "k={} return error {}",
+            c.stiffness_n_per_m,
+            c.return_error_m
+        );
     }
 }
 
@@ -71,12 +96,18 @@ fn fig8b_elastic_mode_diverges_with_low_preload_slip() {
     cfg.rollers.preload_n = 4.5;
     // As in the paper's untuned servo: the position loop may use the full static traction.
     cfg.servo.traction_fraction = 1.0;
-    let p = ElasticModeParams { config: cfg, ..ElasticModeParams::default() };
+    let p = ElasticModeParams {
+        config: cfg,
+        ..ElasticModeParams::default()
+    };
     let curves = fig8::elastic_mode(&p).unwrap();
     fig8::write_elastic_csv(&out_dir().join("elastic_mode_slip.csv"), &curves).unwrap();
     for c in &curves {
-        fig8::write_samples_csv(&out_dir().join(format!("elastic_slip_k{}.csv", c.stiffness_n_per_m)), &c.samples)
-            .unwrap();
+        fig8::write_samples_csv(
+            &out_dir().join(format!("elastic_slip_k{}.csv", c.stiffness_n_per_m)),
+            &c.samples,
+        )
+        .unwrap();
         eprintln!(
             "low preload k={} N/m: slope {:.2} N/m ({:+.2} %), max line deviation {:.3} N ({:.1} % of peak), slip fraction {:.2}, return error {:+.3} mm",
             c.stiffness_n_per_m,
@@ -88,7 +119,17 @@ fn fig8b_elastic_mode_diverges_with_low_preload_slip() {
             c.return_error_m * 1e3
         );
         assert!(c.any_slip, "k={} expected slip", c.stiffness_n_per_m);
-        assert!(c.max_line_deviation_rel > 0.15, "k={} deviation {}", c.stiffness_n_per_m, c.max_line_deviation_rel);
-        assert!(c.return_error_m.abs() < 5e-4, "k={} return error {}", c.stiffness_n_per_m, c.return_error_m);
+        assert!(
+            c.max_line_deviation_rel > 0.15,
+            "k={} deviation {}",
+            c.stiffness_n_per_m,
+            c.max_line_deviation_rel
+        );
+        assert!(
+            c.return_error_m.abs() < 5e-4,
+            "k={} return error {}",
+            c.stiffness_n_per_m,
+            c.return_error_m
+        );
     }
 }

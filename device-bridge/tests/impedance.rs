@@ -5,7 +5,9 @@ use ves_device_bridge::config::RigConfig;
 use ves_device_bridge::fig8::ClosedLoop;
 use ves_device_bridge::mechanism::HandInput;
 use ves_device_bridge::safety::Fault;
-use ves_device_bridge::servo::{passivity_damping_bound, HapticModel, LocalModel, ServoMode, SpringWall};
+use ves_device_bridge::servo::{
+    passivity_damping_bound, HapticModel, LocalModel, ServoMode, SpringWall,
+};
 
 #[test]
 fn passivity_bound_formula() {
@@ -55,8 +57,17 @@ fn run_wall(every: usize) -> Run {
             lp.host.on_local_model(lm);
         }
         let xh = (0.01 * (k as f64 * dt)).min(0.0155);
-        let s = lp.step(HandInput::Position { depth_m: xh, roll_rad: 0.0, v_m_s: 0.0, omega_rad_s: 0.0 });
-        assert!(lp.host.safety().fault().is_none(), "{:?}", lp.host.safety().fault());
+        let s = lp.step(HandInput::Position {
+            depth_m: xh,
+            roll_rad: 0.0,
+            v_m_s: 0.0,
+            omega_rad_s: 0.0,
+        });
+        assert!(
+            lp.host.safety().fault().is_none(),
+            "{:?}",
+            lp.host.safety().fault()
+        );
         let depth = lp.rig.scope_state().depth_m;
         // The trainee should feel the wall: hand force = −(wall force at the true depth).
         let err = (s.hand_force_n + wall.force_at(depth)).abs();
@@ -106,7 +117,10 @@ fn impedance_mode_trips_on_stale_physics() {
     let mut lp = ClosedLoop::new(&cfg).unwrap();
     lp.start(ServoMode::Impedance);
     let t0 = lp.rig.time_s();
-    lp.host.on_local_model(LocalModel { t_s: t0, ..Default::default() });
+    lp.host.on_local_model(LocalModel {
+        t_s: t0,
+        ..Default::default()
+    });
     let mut tripped = None;
     for _ in 0..100 {
         lp.step(HandInput::RELEASED);

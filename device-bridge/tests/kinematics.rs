@@ -1,5 +1,8 @@
 //! Kinematics and statics of the roller/differential mechanism (paper eqs. 1–2).
 
+// Index loops over parallel fixed-size arrays read clearer than zipped iterators here.
+#![allow(clippy::needless_range_loop)]
+
 use proptest::prelude::*;
 use ves_device_bridge::config::RigConfig;
 use ves_device_bridge::mechanism::{HandInput, Rig, ScopeState};
@@ -15,7 +18,10 @@ fn surface_speed_formula_at_45_degrees() {
     let k = Kinematics::new(&cfg);
     let r_s = cfg.scope.radius_m();
     let (v, w) = (0.05, 2.0);
-    let u = k.roller_surface_speeds(ScopeRates { v_m_s: v, omega_rad_s: w });
+    let u = k.roller_surface_speeds(ScopeRates {
+        v_m_s: v,
+        omega_rad_s: w,
+    });
     let c = std::f64::consts::FRAC_1_SQRT_2;
     // u = v cos45 ± r_s ω sin45
     assert!(rel(u[0], v * c + r_s * w * c) < 1e-12);
@@ -27,15 +33,27 @@ fn surface_speed_formula_at_45_degrees() {
 #[test]
 fn eq1_holds_and_each_motor_sees_one_axis() {
     let k = Kinematics::new(&RigConfig::default());
-    let r = ScopeRates { v_m_s: 0.03, omega_rad_s: -1.5 };
+    let r = ScopeRates {
+        v_m_s: 0.03,
+        omega_rad_s: -1.5,
+    };
     let t = k.tip_speeds(r);
     let c = k.carrier_speeds(r);
     // eq. (1): 2 ω_c = ω_a + ω_b for both units.
     assert!(rel(2.0 * c[0], t[0] + t[1]) < 1e-12);
     assert!(rel(2.0 * c[1], t[2] + t[3]) < 1e-12);
-    let only_v = k.motor_speeds(ScopeRates { v_m_s: 0.03, omega_rad_s: 0.0 });
-    let only_w = k.motor_speeds(ScopeRates { v_m_s: 0.0, omega_rad_s: -1.5 });
-    assert!(only_v[1].abs() < 1e-15, "rotary motor must not see insertion");
+    let only_v = k.motor_speeds(ScopeRates {
+        v_m_s: 0.03,
+        omega_rad_s: 0.0,
+    });
+    let only_w = k.motor_speeds(ScopeRates {
+        v_m_s: 0.0,
+        omega_rad_s: -1.5,
+    });
+    assert!(
+        only_v[1].abs() < 1e-15,
+        "rotary motor must not see insertion"
+    );
     assert!(only_w[0].abs() < 1e-15, "linear motor must not see roll");
 }
 
@@ -43,10 +61,16 @@ fn eq1_holds_and_each_motor_sees_one_axis() {
 fn kinematic_locked_unit_counter_rotates_eq2() {
     let k = Kinematics::new(&RigConfig::default());
     // Pure insertion: rotary carrier still, its tips counter-rotate.
-    let t = k.tip_speeds(ScopeRates { v_m_s: 0.05, omega_rad_s: 0.0 });
+    let t = k.tip_speeds(ScopeRates {
+        v_m_s: 0.05,
+        omega_rad_s: 0.0,
+    });
     assert!(rel(t[2], -t[3]) < 1e-12 && t[2].abs() > 1.0);
     // Pure roll: linear carrier still, its tips counter-rotate.
-    let t = k.tip_speeds(ScopeRates { v_m_s: 0.0, omega_rad_s: 3.0 });
+    let t = k.tip_speeds(ScopeRates {
+        v_m_s: 0.0,
+        omega_rad_s: 3.0,
+    });
     assert!(rel(t[0], -t[1]) < 1e-12 && t[0].abs() > 0.1);
 }
 
@@ -61,16 +85,35 @@ fn dynamic_locked_rotary_motor_counter_rotates_and_exerts_no_thrust() {
     rig.lock_motor(Unit::Rotary, true);
     let mut out = None;
     for _ in 0..500 {
-        out = Some(rig.step(1e-3, [3.0, 0.0], HandInput::Force { force_n: 0.0, torque_nm: 0.0 }));
+        out = Some(rig.step(
+            1e-3,
+            [3.0, 0.0],
+            HandInput::Force {
+                force_n: 0.0,
+                torque_nm: 0.0,
+            },
+        ));
     }
     let out = out.unwrap();
-    assert!(out.scope.v_m_s > 0.01, "scope should move in: v = {}", out.scope.v_m_s);
-    assert!(out.scope.omega_rad_s.abs() < 1e-9, "no roll: {}", out.scope.omega_rad_s);
+    assert!(
+        out.scope.v_m_s > 0.01,
+        "scope should move in: v = {}",
+        out.scope.v_m_s
+    );
+    assert!(
+        out.scope.omega_rad_s.abs() < 1e-9,
+        "no roll: {}",
+        out.scope.omega_rad_s
+    );
     assert!(out.motor_speed_rad_s[1].abs() < 1e-12);
     let t = out.tip_speed_rad_s;
     assert!(t[2].abs() > 1.0, "rotary tips turn: {t:?}");
     assert!(rel(t[2], -t[3]) < 1e-6, "eq. 2: {} vs {}", t[2], -t[3]);
-    assert!(out.rotary_unit_wrench.force_n.abs() < 1e-6, "locked unit thrust {}", out.rotary_unit_wrench.force_n);
+    assert!(
+        out.rotary_unit_wrench.force_n.abs() < 1e-6,
+        "locked unit thrust {}",
+        out.rotary_unit_wrench.force_n
+    );
     assert!(out.slipping.iter().all(|s| !s));
 }
 
@@ -101,9 +144,16 @@ fn axial_roller_friction_makes_locked_unit_drag() {
     cfg.rollers.axial_friction_coeff = 0.05;
     let mut rig = Rig::new(&cfg).unwrap();
     rig.lock_motor(Unit::Rotary, true);
-    rig.set_scope_state(ScopeState { v_m_s: 0.05, ..Default::default() });
+    rig.set_scope_state(ScopeState {
+        v_m_s: 0.05,
+        ..Default::default()
+    });
     let out = rig.step(1e-3, [4.0, 0.0], HandInput::RELEASED);
-    assert!(out.rotary_unit_wrench.force_n < -0.1, "drag {}", out.rotary_unit_wrench.force_n);
+    assert!(
+        out.rotary_unit_wrench.force_n < -0.1,
+        "drag {}",
+        out.rotary_unit_wrench.force_n
+    );
 }
 
 #[test]
@@ -116,14 +166,26 @@ fn no_slip_plant_matches_kinematics() {
     }
     let out = out.unwrap();
     let k = rig.kinematics();
-    let r = ScopeRates { v_m_s: out.scope.v_m_s, omega_rad_s: out.scope.omega_rad_s };
+    let r = ScopeRates {
+        v_m_s: out.scope.v_m_s,
+        omega_rad_s: out.scope.omega_rad_s,
+    };
     let wm = k.motor_speeds(r);
     for i in 0..2 {
-        assert!(rel(wm[i], out.motor_speed_rad_s[i]) < 1e-6, "{i}: {} vs {}", wm[i], out.motor_speed_rad_s[i]);
+        assert!(
+            rel(wm[i], out.motor_speed_rad_s[i]) < 1e-6,
+            "{i}: {} vs {}",
+            wm[i],
+            out.motor_speed_rad_s[i]
+        );
     }
     let om = k.roller_angular_speeds(r);
     for i in 0..4 {
-        assert!(rel(om[i], out.roller_speed_rad_s[i]) < 1e-6, "roller {i} ({:?})", ROLLERS[i].unit);
+        assert!(
+            rel(om[i], out.roller_speed_rad_s[i]) < 1e-6,
+            "roller {i} ({:?})",
+            ROLLERS[i].unit
+        );
     }
 }
 
@@ -133,7 +195,10 @@ fn statics_is_transpose_of_kinematics_and_split_is_equal() {
     let tau = [0.013, -0.021];
     let w = k.wrench_from_motor_torques(tau);
     // Virtual work: F v + T ω = Σ τ ω_m for any rates.
-    let r = ScopeRates { v_m_s: 0.07, omega_rad_s: -0.9 };
+    let r = ScopeRates {
+        v_m_s: 0.07,
+        omega_rad_s: -0.9,
+    };
     let wm = k.motor_speeds(r);
     let p_scope = w.force_n * r.v_m_s + w.torque_nm * r.omega_rad_s;
     let p_motor = tau[0] * wm[0] + tau[1] * wm[1];
@@ -193,16 +258,37 @@ fn roller_stick_slip_with_locked_motors() {
     let mut rig = Rig::new(&cfg).unwrap();
     rig.lock_motor(Unit::Linear, true);
     rig.lock_motor(Unit::Rotary, true);
-    let out = rig.step(1e-3, [0.0, 0.0], HandInput::Force { force_n: 0.95 * f_static, torque_nm: 0.0 });
+    let out = rig.step(
+        1e-3,
+        [0.0, 0.0],
+        HandInput::Force {
+            force_n: 0.95 * f_static,
+            torque_nm: 0.0,
+        },
+    );
     assert!(out.slipping.iter().all(|s| !s));
     assert!(out.scope.v_m_s.abs() < 1e-9);
     assert!(rel(out.roller_wrench.force_n, -0.95 * f_static) < 1e-6);
     let mut out = out;
     for _ in 0..20 {
-        out = rig.step(1e-3, [0.0, 0.0], HandInput::Force { force_n: 1.2 * f_static, torque_nm: 0.0 });
+        out = rig.step(
+            1e-3,
+            [0.0, 0.0],
+            HandInput::Force {
+                force_n: 1.2 * f_static,
+                torque_nm: 0.0,
+            },
+        );
     }
-    assert!(out.slipping[0] && out.slipping[1], "linear rollers slip: {:?}", out.slipping);
-    assert!(!out.slipping[2] && !out.slipping[3], "rotary rollers roll (differential)");
+    assert!(
+        out.slipping[0] && out.slipping[1],
+        "linear rollers slip: {:?}",
+        out.slipping
+    );
+    assert!(
+        !out.slipping[2] && !out.slipping[3],
+        "rotary rollers roll (differential)"
+    );
     assert!(out.slip_velocity_m_s[0] > 0.0);
     // The linear unit transmits exactly the kinetic force; the rotary unit adds only the
     // inertia of its counter-rotating rollers (J_r·(cos α/ρ)²·2 ≈ 8.9 g equivalent mass).

@@ -42,21 +42,39 @@ fn frame_sizes_and_layout() {
     assert_eq!(u32::from_le_bytes(s[8..12].try_into().unwrap()), 5);
     assert_eq!(i64::from_le_bytes(s[20..28].try_into().unwrap()), -42);
     assert_eq!(i32::from_le_bytes(s[56..60].try_into().unwrap()), i32::MIN);
-    assert_eq!(u32::from_le_bytes(s[72..76].try_into().unwrap()), crc32(&s[..72]));
+    assert_eq!(
+        u32::from_le_bytes(s[72..76].try_into().unwrap()),
+        crc32(&s[..72])
+    );
     let c = encode_command(&command(9));
     assert_eq!(c.len(), COMMAND_LEN);
     assert_eq!(c[5], 0x02);
     assert_eq!(f32::from_le_bytes(c[24..28].try_into().unwrap()), -23.25);
-    assert_eq!(u32::from_le_bytes(c[36..40].try_into().unwrap()), crc32(&c[..36]));
+    assert_eq!(
+        u32::from_le_bytes(c[36..40].try_into().unwrap()),
+        crc32(&c[..36])
+    );
 }
 
 /// The golden command frame printed in PROTOCOL.md.
 #[test]
 fn protocol_md_example_frame() {
-    let c = CommandFrame { seq: 1, timestamp_us: 1000, motor_voltage_v: [1.0, -0.5], flags: 3, last_status_seq: 1 };
-    let hex: String = encode_command(&c).iter().map(|b| format!("{b:02x}")).collect();
+    let c = CommandFrame {
+        seq: 1,
+        timestamp_us: 1000,
+        motor_voltage_v: [1.0, -0.5],
+        flags: 3,
+        last_status_seq: 1,
+    };
+    let hex: String = encode_command(&c)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
     let doc = include_str!("../PROTOCOL.md");
-    assert!(doc.contains(&hex), "PROTOCOL.md must show the example frame {hex}");
+    assert!(
+        doc.contains(&hex),
+        "PROTOCOL.md must show the example frame {hex}"
+    );
 }
 
 fn recv(ty: FrameType) -> FrameReceiver {
@@ -87,10 +105,16 @@ fn every_malformed_class_is_rejected_and_counted() {
     let mut b = encode_status(&status(14));
     b[5] = 0x7F;
     assert_eq!(rx.accept(&b), Err(RejectReason::BadType));
-    assert_eq!(rx.accept(&encode_command(&command(15))), Err(RejectReason::BadType));
+    assert_eq!(
+        rx.accept(&encode_command(&command(15))),
+        Err(RejectReason::BadType)
+    );
     // Bad length: truncated, extended, length field wrong, shorter than a header.
     let b = encode_status(&status(16));
-    assert_eq!(rx.accept(&b[..STATUS_LEN - 1]), Err(RejectReason::BadLength));
+    assert_eq!(
+        rx.accept(&b[..STATUS_LEN - 1]),
+        Err(RejectReason::BadLength)
+    );
     let mut long = b.clone();
     long.push(0);
     assert_eq!(rx.accept(&long), Err(RejectReason::BadLength));
@@ -101,7 +125,10 @@ fn every_malformed_class_is_rejected_and_counted() {
     assert_eq!(rx.accept(&[]), Err(RejectReason::BadLength));
     // Out of order: duplicate and older.
     assert_eq!(rx.accept(&good), Err(RejectReason::OutOfOrder));
-    assert_eq!(rx.accept(&encode_status(&status(9))), Err(RejectReason::OutOfOrder));
+    assert_eq!(
+        rx.accept(&encode_status(&status(9))),
+        Err(RejectReason::OutOfOrder)
+    );
     // A newer frame is still accepted after all that; the gap is counted as lost.
     assert!(rx.accept(&encode_status(&status(20))).is_ok());
 
@@ -140,7 +167,10 @@ fn sequence_wraps_around() {
     for s in [u32::MAX - 2, u32::MAX - 1, u32::MAX, 0, 1, 2] {
         assert!(rx.accept(&encode_status(&status(s))).is_ok(), "seq {s}");
     }
-    assert_eq!(rx.accept(&encode_status(&status(u32::MAX))), Err(RejectReason::OutOfOrder));
+    assert_eq!(
+        rx.accept(&encode_status(&status(u32::MAX))),
+        Err(RejectReason::OutOfOrder)
+    );
     assert_eq!(rx.counters.lost, 0);
 }
 
@@ -159,7 +189,10 @@ fn slip_stream_with_noise_resynchronises() {
     let mut rx = recv(FrameType::Status);
     let ok = out.iter().filter(|f| rx.accept(f).is_ok()).count();
     assert_eq!(ok, 5);
-    assert!(rx.counters.rejected() + dec.discarded >= 1, "the garbage prefix was dropped");
+    assert!(
+        rx.counters.rejected() + dec.discarded >= 1,
+        "the garbage prefix was dropped"
+    );
 }
 
 proptest! {

@@ -1,5 +1,8 @@
 //! Safety: watchdogs (simulated time, no sleeping), limits, e-stop latch, reset, start-up.
 
+// Index loops over parallel fixed-size arrays read clearer than zipped iterators here.
+#![allow(clippy::needless_range_loop)]
+
 use ves_device_bridge::config::{RigConfig, SafetyConfig};
 use ves_device_bridge::fig8::ClosedLoop;
 use ves_device_bridge::mechanism::HandInput;
@@ -21,13 +24,20 @@ fn pushing_loop() -> ClosedLoop {
     let mut lp = ClosedLoop::new(&RigConfig::default()).unwrap();
     lp.start(ServoMode::Free);
     // The hand holds the scope against a commanded force so there is torque to remove.
-    lp.host.set_mode(ServoMode::Elastic(ves_device_bridge::servo::ElasticParams {
-        contact_depth_m: -0.01,
-        stiffness_n_per_m: 300.0,
-        roll_stiffness_nm_per_rad: 0.0,
-    }));
+    lp.host.set_mode(ServoMode::Elastic(
+        ves_device_bridge::servo::ElasticParams {
+            contact_depth_m: -0.01,
+            stiffness_n_per_m: 300.0,
+            roll_stiffness_nm_per_rad: 0.0,
+        },
+    ));
     for _ in 0..300 {
-        lp.step(HandInput::Position { depth_m: 0.0, roll_rad: 0.0, v_m_s: 0.0, omega_rad_s: 0.0 });
+        lp.step(HandInput::Position {
+            depth_m: 0.0,
+            roll_rad: 0.0,
+            v_m_s: 0.0,
+            omega_rad_s: 0.0,
+        });
     }
     lp
 }
@@ -38,7 +48,10 @@ fn pushing_loop() -> ClosedLoop {
 fn watchdog_trips_within_10ms_and_torque_zero_next_cycle() {
     let mut lp = pushing_loop();
     let r = *lp.host.last_report();
-    assert!(r.filtered.enable && r.filtered.wrench.force_n.abs() > 1.0, "loop is driving: {r:?}");
+    assert!(
+        r.filtered.enable && r.filtered.wrench.force_n.abs() > 1.0,
+        "loop is driving: {r:?}"
+    );
     let t_last = lp.rig.time_s();
     let dt = lp.dt();
     let mut trip_cycle = None;
@@ -48,11 +61,19 @@ fn watchdog_trips_within_10ms_and_torque_zero_next_cycle() {
         let rep = *lp.host.last_report();
         if trip_cycle.is_none() && rep.fault.is_some() {
             trip_cycle = Some(k);
-            assert!(matches!(rep.fault, Some(Fault::RigFrameTimeout { .. })), "{:?}", rep.fault);
-            assert!(now - t_last <= 0.010 + 1e-9, "tripped after {} ms", (now - t_last) * 1e3);
+            assert!(
+                matches!(rep.fault, Some(Fault::RigFrameTimeout { .. })),
+                "{:?}",
+                rep.fault
+            );
+            assert!(
+                now - t_last <= 0.010 + 1e-9,
+                "tripped after {} ms",
+                (now - t_last) * 1e3
+            );
         }
         if let Some(kt) = trip_cycle {
-            if k >= kt + 1 {
+            if k > kt {
                 assert_eq!(rep.filtered.wrench, Wrench::default(), "cycle {k}");
                 assert_eq!(cmd.motor_voltage_v, [0.0, 0.0]);
                 assert_eq!(cmd.flags & (CMD_ENABLE_LINEAR | CMD_ENABLE_ROTARY), 0);
@@ -60,7 +81,10 @@ fn watchdog_trips_within_10ms_and_torque_zero_next_cycle() {
         }
     }
     let kt = trip_cycle.expect("watchdog must trip");
-    eprintln!("watchdog tripped {:.1} ms after the last frame", kt as f64 * dt * 1e3);
+    eprintln!(
+        "watchdog tripped {:.1} ms after the last frame",
+        kt as f64 * dt * 1e3
+    );
     // Latched: a fresh frame does not clear it; reset does.
     let reason = lp.host.safety().fault().unwrap().to_string();
     assert!(reason.contains("rig watchdog"), "{reason}");
@@ -77,7 +101,10 @@ fn reset_is_refused_while_frames_are_missing() {
     let cfg = SafetyConfig::default();
     let mut s = started(&cfg);
     assert!(s.supervise(0.004, None).is_none());
-    assert!(matches!(s.supervise(0.006, None), Some(Fault::RigFrameTimeout { .. })));
+    assert!(matches!(
+        s.supervise(0.006, None),
+        Some(Fault::RigFrameTimeout { .. })
+    ));
     match s.reset(0.007, None) {
         Err(BridgeError::Fault(Fault::RigFrameTimeout { .. })) => {}
         other => panic!("expected refusal, got {other:?}"),
@@ -89,13 +116,40 @@ fn reset_is_refused_while_frames_are_missing() {
 
 #[test]
 fn force_and_torque_limits_clamp() {
-    let cfg = SafetyConfig { fault_ramp_s: 0.0, ..SafetyConfig::default() };
+    let cfg = SafetyConfig {
+        fault_ramp_s: 0.0,
+        ..SafetyConfig::default()
+    };
     let mut s = started(&cfg);
-    let f = s.filter(0.001, Wrench { force_n: 100.0, torque_nm: -3.0 });
-    assert_eq!(f.wrench, Wrench { force_n: cfg.max_force_n, torque_nm: -cfg.max_torque_nm });
+    let f = s.filter(
+        0.001,
+        Wrench {
+            force_n: 100.0,
+            torque_nm: -3.0,
+        },
+    );
+    assert_eq!(
+        f.wrench,
+        Wrench {
+            force_n: cfg.max_force_n,
+            torque_nm: -cfg.max_torque_nm
+        }
+    );
     assert!(f.force_clamped && f.torque_clamped && f.enable);
-    let f = s.filter(0.001, Wrench { force_n: -1.0, torque_nm: 0.1 });
-    assert_eq!(f.wrench, Wrench { force_n: -1.0, torque_nm: 0.1 });
+    let f = s.filter(
+        0.001,
+        Wrench {
+            force_n: -1.0,
+            torque_nm: 0.1,
+        },
+    );
+    assert_eq!(
+        f.wrench,
+        Wrench {
+            force_n: -1.0,
+            torque_nm: 0.1
+        }
+    );
     assert!(!f.force_clamped && !f.torque_clamped);
 }
 
@@ -103,27 +157,57 @@ fn force_and_torque_limits_clamp() {
 fn velocity_limit_trips() {
     let cfg = SafetyConfig::default();
     let mut s = started(&cfg);
-    let m = Measurement { v_m_s: 0.8, ..Default::default() };
+    let m = Measurement {
+        v_m_s: 0.8,
+        ..Default::default()
+    };
     let f = s.supervise(0.001, Some(&m)).unwrap();
     assert!(matches!(f, Fault::OverSpeed { .. }));
     assert!(f.to_string().contains("0.800 m/s"), "{f}");
-    let m = Measurement { omega_rad_s: -25.0, ..Default::default() };
+    let m = Measurement {
+        omega_rad_s: -25.0,
+        ..Default::default()
+    };
     let mut s = started(&cfg);
-    assert!(matches!(s.supervise(0.001, Some(&m)), Some(Fault::OverRollRate { .. })));
+    assert!(matches!(
+        s.supervise(0.001, Some(&m)),
+        Some(Fault::OverRollRate { .. })
+    ));
 }
 
 #[test]
 fn emergency_stop_latches_until_reset() {
     let cfg = SafetyConfig::default();
     let mut s = started(&cfg);
-    let _ = s.filter(0.001, Wrench { force_n: 5.0, torque_nm: 0.0 });
-    assert!(s.filter(0.001, Wrench { force_n: 5.0, torque_nm: 0.0 }).enable);
+    let _ = s.filter(
+        0.001,
+        Wrench {
+            force_n: 5.0,
+            torque_nm: 0.0,
+        },
+    );
+    assert!(
+        s.filter(
+            0.001,
+            Wrench {
+                force_n: 5.0,
+                torque_nm: 0.0
+            }
+        )
+        .enable
+    );
     s.emergency_stop(0.002);
     for k in 0..50 {
         let t = 0.002 + k as f64 * 1e-3;
         s.on_rig_frame(t);
         assert_eq!(s.supervise(t, None), Some(Fault::EmergencyStop));
-        let f = s.filter(0.001, Wrench { force_n: 5.0, torque_nm: 0.0 });
+        let f = s.filter(
+            0.001,
+            Wrench {
+                force_n: 5.0,
+                torque_nm: 0.0,
+            },
+        );
         assert_eq!(f.wrench, Wrench::default());
         assert!(!f.enable);
     }
@@ -131,7 +215,13 @@ fn emergency_stop_latches_until_reset() {
     s.reset(0.06, None).unwrap();
     assert!(s.supervise(0.06, None).is_none());
     // Soft restart: ramps back up over fault_ramp_s.
-    let f = s.filter(0.001, Wrench { force_n: 5.0, torque_nm: 0.0 });
+    let f = s.filter(
+        0.001,
+        Wrench {
+            force_n: 5.0,
+            torque_nm: 0.0,
+        },
+    );
     assert!(f.enable && (f.wrench.force_n - 5.0).abs() < 1e-12);
     assert_eq!(Fault::EmergencyStop.to_string(), "emergency stop");
 }
@@ -153,7 +243,13 @@ fn physics_watchdog_in_impedance_mode() {
 #[test]
 fn non_finite_command_faults() {
     let mut s = started(&SafetyConfig::default());
-    let f = s.filter(0.001, Wrench { force_n: f64::NAN, torque_nm: 0.0 });
+    let f = s.filter(
+        0.001,
+        Wrench {
+            force_n: f64::NAN,
+            torque_nm: 0.0,
+        },
+    );
     assert_eq!(f.wrench, Wrench::default());
     assert_eq!(s.fault(), Some(Fault::NonFiniteCommand));
 }
@@ -167,15 +263,24 @@ fn startup_zeroes_and_tares_before_enabling() {
     lp.host.request_enable(true);
     for k in 0..cfg.safety.tare_samples {
         let _ = lp.step(HandInput::RELEASED);
-        assert!(!lp.host.last_report().filtered.enable, "enabled during start-up at {k}");
+        assert!(
+            !lp.host.last_report().filtered.enable,
+            "enabled during start-up at {k}"
+        );
     }
     lp.step(HandInput::RELEASED);
     assert!(lp.host.started());
     let off = lp.host.calibration().offset_counts;
     for i in 0..6 {
         let want = cfg.force_sensor.offset_counts[i];
-        let tol = 3.0 * cfg.force_sensor.noise_std_counts[i] / (cfg.safety.tare_samples as f64).sqrt() + 0.5;
-        assert!((off[i] - want).abs() < tol, "channel {i}: {} vs {want}", off[i]);
+        let tol = 3.0 * cfg.force_sensor.noise_std_counts[i]
+            / (cfg.safety.tare_samples as f64).sqrt()
+            + 0.5;
+        assert!(
+            (off[i] - want).abs() < tol,
+            "channel {i}: {} vs {want}",
+            off[i]
+        );
     }
     lp.step(HandInput::RELEASED);
     assert!(lp.host.last_report().filtered.enable);
@@ -185,10 +290,18 @@ fn startup_zeroes_and_tares_before_enabling() {
 fn host_latches_a_fault_reported_by_the_rig() {
     let cfg = RigConfig::default();
     let mut host = HostController::new(&cfg).unwrap();
-    let st = StatusFrame { seq: 1, flags: STATUS_FAULT_LATCHED, fault_code: FAULT_DRIVER, ..Default::default() };
+    let st = StatusFrame {
+        seq: 1,
+        flags: STATUS_FAULT_LATCHED,
+        fault_code: FAULT_DRIVER,
+        ..Default::default()
+    };
     host.on_status(0.0, &st);
     let _ = host.cycle(0.0);
-    assert_eq!(host.safety().fault(), Some(Fault::RigReported { code: FAULT_DRIVER }));
+    assert_eq!(
+        host.safety().fault(),
+        Some(Fault::RigReported { code: FAULT_DRIVER })
+    );
 }
 
 /// Firmware side: no command for longer than the command timeout de-energises the motors and
@@ -197,7 +310,14 @@ fn host_latches_a_fault_reported_by_the_rig() {
 fn virtual_rig_command_watchdog() {
     let cfg = RigConfig::default();
     let mut vr = VirtualRig::new(&cfg, Default::default()).unwrap();
-    let cmd = |seq, flags| encode_command(&CommandFrame { seq, motor_voltage_v: [2.0, 0.0], flags, ..Default::default() });
+    let cmd = |seq, flags| {
+        encode_command(&CommandFrame {
+            seq,
+            motor_voltage_v: [2.0, 0.0],
+            flags,
+            ..Default::default()
+        })
+    };
     assert!(vr.handle_bytes(&cmd(1, CMD_ENABLE_LINEAR)));
     let (_, st) = vr.tick(1e-3);
     assert_ne!(st.flags & STATUS_LINEAR_ENABLED, 0);

@@ -1,5 +1,8 @@
 //! Encoders and six-axis force sensor.
 
+// Index loops over parallel fixed-size arrays read clearer than zipped iterators here.
+#![allow(clippy::needless_range_loop)]
+
 use ves_device_bridge::config::{ForceSensorConfig, RigConfig};
 use ves_device_bridge::sensor::*;
 
@@ -26,8 +29,17 @@ fn calibration_inverse_with_crosstalk() {
 #[test]
 fn force_sensor_round_trip_noise_and_determinism() {
     let cfg = ForceSensorConfig::default();
-    let w = scope_load_to_sensor_wrench(ves_device_bridge::Wrench { force_n: 3.0, torque_nm: -0.05 }, 0.05);
-    assert_eq!(w, [3.0, 0.0, 0.0, -0.05, 0.15, 0.0]);
+    let w = scope_load_to_sensor_wrench(
+        ves_device_bridge::Wrench {
+            force_n: 3.0,
+            torque_nm: -0.05,
+        },
+        0.05,
+    );
+    let want = [3.0, 0.0, 0.0, -0.05, 0.15, 0.0];
+    for i in 0..6 {
+        assert!((w[i] - want[i]).abs() < 1e-15, "{w:?}");
+    }
     let mut a = ForceSensor::new(&cfg);
     let mut b = ForceSensor::new(&cfg);
     let mut cal = ForceCalibration::new(&cfg);
@@ -44,13 +56,19 @@ fn force_sensor_round_trip_noise_and_determinism() {
     let mean = sum / n as f64;
     let std = (sq / n as f64).sqrt();
     // σ = 10 counts × 1 mN; rounding adds 1/√12 count. Mean within 4σ/√n.
-    assert!((mean - 3.0).abs() < 4.0 * 0.01 / (n as f64).sqrt(), "mean {mean}");
+    assert!(
+        (mean - 3.0).abs() < 4.0 * 0.01 / (n as f64).sqrt(),
+        "mean {mean}"
+    );
     assert!((std - 0.01).abs() < 0.0006, "std {std}");
 }
 
 #[test]
 fn sensor_saturates_at_full_scale() {
-    let cfg = ForceSensorConfig { noise_std_counts: [0.0; 6], ..ForceSensorConfig::default() };
+    let cfg = ForceSensorConfig {
+        noise_std_counts: [0.0; 6],
+        ..ForceSensorConfig::default()
+    };
     let mut s = ForceSensor::new(&cfg);
     let raw = s.measure(&[1e9, 0.0, 0.0, 0.0, 0.0, 0.0]);
     assert_eq!(raw[0], cfg.full_scale_counts);

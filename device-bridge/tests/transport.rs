@@ -9,7 +9,9 @@ use ves_device_bridge::config::RigConfig;
 use ves_device_bridge::protocol::*;
 use ves_device_bridge::script::{HandMode, HandScript, Profile};
 use ves_device_bridge::servo::ServoMode;
-use ves_device_bridge::transport::{MemoryTransport, SerialTransport, Transport, UdpTransport, RECV_BUF_LEN};
+use ves_device_bridge::transport::{
+    MemoryTransport, SerialTransport, Transport, UdpTransport, RECV_BUF_LEN,
+};
 use ves_device_bridge::{HostController, VirtualRigServer};
 
 /// Virtual rig on 127.0.0.1, ephemeral port; the host controller exchanges 300 status/command
@@ -24,7 +26,12 @@ fn udp_loopback_with_virtual_rig() {
     cfg.safety.tare_samples = 20;
     let script = HandScript {
         mode: HandMode::Position,
-        insertion: Profile::Sine { offset: 0.0, amplitude: 0.01, frequency_hz: 1.0, phase_rad: 0.0 },
+        insertion: Profile::Sine {
+            offset: 0.0,
+            amplitude: 0.01,
+            frequency_hz: 1.0,
+            phase_rad: 0.0,
+        },
         roll: Profile::Constant { value: 0.0 },
     };
     let server = VirtualRigServer::bind(&cfg, script, "udp://127.0.0.1:0").unwrap();
@@ -43,14 +50,30 @@ fn udp_loopback_with_virtual_rig() {
     let now = || t0.elapsed().as_secs_f64();
 
     // Malformed datagrams first: wrong magic, bad CRC, wrong type, short, NaN voltage.
-    let good = encode_command(&CommandFrame { seq: 1, ..Default::default() });
+    let good = encode_command(&CommandFrame {
+        seq: 1,
+        ..Default::default()
+    });
     let mut bad_magic = good.clone();
     bad_magic[0] ^= 1;
     let mut bad_crc = good.clone();
     bad_crc[21] ^= 1;
-    let wrong_type = encode_status(&StatusFrame { seq: 1, ..Default::default() });
-    let nan = encode_command(&CommandFrame { seq: 1, motor_voltage_v: [f32::NAN, 0.0], ..Default::default() });
-    for b in [&bad_magic[..], &bad_crc[..], &wrong_type[..], &good[..10], &nan[..]] {
+    let wrong_type = encode_status(&StatusFrame {
+        seq: 1,
+        ..Default::default()
+    });
+    let nan = encode_command(&CommandFrame {
+        seq: 1,
+        motor_voltage_v: [f32::NAN, 0.0],
+        ..Default::default()
+    });
+    for b in [
+        &bad_magic[..],
+        &bad_crc[..],
+        &wrong_type[..],
+        &good[..10],
+        &nan[..],
+    ] {
         udp.send(b).unwrap();
     }
     // Kick off: the rig replies to the source of the last valid command.
@@ -99,7 +122,10 @@ fn udp_loopback_with_virtual_rig() {
     assert_eq!(stats.rx.bad_value, 1);
     assert_eq!(rx.counters.rejected(), 0);
     assert!(host.started(), "start-up completed over the wire");
-    assert!(max_depth > 1e-3, "scope motion seen through the encoders: {max_depth}");
+    assert!(
+        max_depth > 1e-3,
+        "scope motion seen through the encoders: {max_depth}"
+    );
 }
 
 /// Serial transport over a pseudo-terminal pair: SLIP frames survive the tty in both
@@ -118,16 +144,33 @@ fn serial_pty_pair_carries_slip_frames() {
     let mut rig = SerialTransport::from_port(Box::new(b));
     let mut buf = [0u8; RECV_BUF_LEN];
     for seq in 1..=20u32 {
-        let st = StatusFrame { seq, force_raw: [0xC0, 0xDB, 0xDBC0, -1, 0, 7], ..Default::default() };
+        let st = StatusFrame {
+            seq,
+            force_raw: [0xC0, 0xDB, 0xDBC0, -1, 0, 7],
+            ..Default::default()
+        };
         rig.send(&encode_status(&st)).unwrap();
-        let n = host.recv_into(&mut buf, Duration::from_millis(500)).unwrap().expect("status over pty");
+        let n = host
+            .recv_into(&mut buf, Duration::from_millis(500))
+            .unwrap()
+            .expect("status over pty");
         assert_eq!(decode(&buf[..n]), Ok(Frame::Status(st)));
-        let c = CommandFrame { seq, motor_voltage_v: [f32::from_bits(0xC0DB_C0DB), 1.0], ..Default::default() };
+        let c = CommandFrame {
+            seq,
+            motor_voltage_v: [f32::from_bits(0xC0DB_C0DB), 1.0],
+            ..Default::default()
+        };
         host.send(&encode_command(&c)).unwrap();
-        let n = rig.recv_into(&mut buf, Duration::from_millis(500)).unwrap().expect("command over pty");
+        let n = rig
+            .recv_into(&mut buf, Duration::from_millis(500))
+            .unwrap()
+            .expect("command over pty");
         assert_eq!(&buf[..n], &encode_command(&c)[..]);
     }
-    assert_eq!(host.recv_into(&mut buf, Duration::from_millis(5)).unwrap(), None);
+    assert_eq!(
+        host.recv_into(&mut buf, Duration::from_millis(5)).unwrap(),
+        None
+    );
 }
 
 #[test]
@@ -136,7 +179,10 @@ fn memory_pair_round_trip() {
     let mut buf = [0u8; RECV_BUF_LEN];
     assert_eq!(b.recv_into(&mut buf, Duration::ZERO).unwrap(), None);
     a.send(b"hello").unwrap();
-    assert_eq!(b.recv_into(&mut buf, Duration::from_millis(10)).unwrap(), Some(5));
+    assert_eq!(
+        b.recv_into(&mut buf, Duration::from_millis(10)).unwrap(),
+        Some(5)
+    );
     assert_eq!(&buf[..5], b"hello");
 }
 
@@ -144,7 +190,14 @@ fn memory_pair_round_trip() {
 fn bad_addresses_are_rejected() {
     assert!(ves_device_bridge::transport::open_host_transport("tcp://1.2.3.4:5").is_err());
     assert!(ves_device_bridge::transport::open_host_transport("serial://").is_err());
-    assert!(ves_device_bridge::transport::open_host_transport("serial:///dev/x?baud=fast").is_err());
-    let e = VirtualRigServer::bind(&RigConfig::default(), HandScript::default(), "udp://no-such-host-xyz:").unwrap_err();
+    assert!(
+        ves_device_bridge::transport::open_host_transport("serial:///dev/x?baud=fast").is_err()
+    );
+    let e = VirtualRigServer::bind(
+        &RigConfig::default(),
+        HandScript::default(),
+        "udp://no-such-host-xyz:",
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("bad address"), "{e}");
 }
