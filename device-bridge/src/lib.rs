@@ -28,6 +28,34 @@
 //! * Without hardware: [`virtual_rig::run_virtual_rig`] serves the plant behind the protocol
 //!   with a scripted hand ([`script`]); [`fig8`] reproduces the paper's Fig. 8 in-process.
 //!
+//! # The bridge loop in a few lines
+//!
+//! The same [`HostController`] drives hardware, the UDP virtual rig or, as here, a
+//! [`VirtualRig`] in-process; only the bytes' path differs.
+//!
+//! ```
+//! use ves_device_bridge::protocol::{encode_command, encode_status, Frame, FrameReceiver, FrameType};
+//! use ves_device_bridge::{HostController, RigConfig, ServoMode, VirtualRig};
+//!
+//! let cfg = RigConfig::default();
+//! let mut rig = VirtualRig::new(&cfg, Default::default())?; // scripted hand: at rest
+//! let mut host = HostController::new(&cfg)?;
+//! let mut rx = FrameReceiver::new(FrameType::Status);
+//! host.set_mode(ServoMode::Free);
+//! host.request_enable(true);
+//! let dt = 1.0 / cfg.servo.rate_hz;
+//! for k in 0..200 {
+//!     let (_, status) = rig.tick(dt);                       // rig: sample, send status
+//!     if let Ok(Frame::Status(st)) = rx.accept(&encode_status(&status)) {
+//!         host.on_status(k as f64 * dt, &st);               // host: counts → SI, tare, filters
+//!     }
+//!     let cmd = host.cycle(k as f64 * dt);                  // servo → safety → volts
+//!     rig.handle_bytes(&encode_command(&cmd));              // rig: validate, apply
+//! }
+//! assert!(host.started() && host.safety().fault().is_none());
+//! # Ok::<(), ves_device_bridge::BridgeError>(())
+//! ```
+//!
 //! All quantities are SI inside (m, rad, s, N, N·m, V, A); counts, microseconds and f32
 //! volts exist only at the protocol edge. All parameters live in one TOML file
 //! ([`config::RigConfig`], example `rig.toml`).

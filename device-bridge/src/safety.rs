@@ -175,7 +175,8 @@ impl SafetySupervisor {
         self.last_physics_s = Some(t_s);
     }
 
-    /// Whether the physics watchdog is armed (true in impedance mode).
+    /// Whether the physics watchdog is required (true in impedance mode); it arms itself at the
+    /// first local model received after this call.
     pub fn set_physics_required(&mut self, required: bool) {
         if required && !self.physics_required {
             self.last_physics_s = None;
@@ -241,8 +242,9 @@ impl SafetySupervisor {
                 });
             }
         }
-        if self.physics_required {
-            let age = self.last_physics_s.map_or(f64::INFINITY, |t| now_s - t);
+        // Armed by the first local model: before it the impedance renderer outputs zero.
+        if let (true, Some(t)) = (self.physics_required, self.last_physics_s) {
+            let age = now_s - t;
             if age > self.cfg.physics_timeout_s {
                 return Some(Fault::PhysicsStale {
                     age_s: age,
