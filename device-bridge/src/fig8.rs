@@ -284,6 +284,8 @@ pub struct ElasticCurve {
     pub fitted_slope_n_per_m: f64,
     /// (fitted − set) / set.
     pub slope_error_rel: f64,
+    /// Same fit on the true quantities (hand force over true depth − contact) [N/m].
+    pub true_slope_n_per_m: f64,
     /// Largest |F − k·d| along the push \[N\].
     pub max_line_deviation_n: f64,
     /// Largest |F − k·d| relative to the peak theoretical force k·d_max.
@@ -328,6 +330,7 @@ pub fn elastic_mode(p: &ElasticModeParams) -> Result<Vec<ElasticCurve>> {
         let rest = 0.2;
         let mut samples = Vec::new();
         let mut curve = Vec::new();
+        let mut true_curve = Vec::new();
         let mut slip_push = 0usize;
         let n_push = ((rest + t_push + p.hold_s) / dt).round() as usize;
         let mut last_hand = 0.0;
@@ -344,6 +347,7 @@ pub fn elastic_mode(p: &ElasticModeParams) -> Result<Vec<ElasticCurve>> {
             let d = s.measured_depth_m - p.contact_depth_m;
             if tm > 0.0 && tm < t_push && d > 0.0 {
                 curve.push((d, s.measured_force_n));
+                true_curve.push((s.scope_depth_m - x0 - p.contact_depth_m, s.hand_force_n));
                 if s.slipping {
                     slip_push += 1;
                 }
@@ -362,6 +366,11 @@ pub fn elastic_mode(p: &ElasticModeParams) -> Result<Vec<ElasticCurve>> {
             .filter(|c| c.0 >= 0.1 * d_span && c.0 <= 0.9 * d_span)
             .collect();
         let fitted = slope(&fit);
+        let true_fit: Vec<(f64, f64)> = true_curve
+            .iter()
+            .copied()
+            .filter(|c| c.0 >= 0.1 * d_span && c.0 <= 0.9 * d_span)
+            .collect();
         let dev = curve
             .iter()
             .fold(0.0f64, |m, c| m.max((c.1 - k * c.0).abs()));
@@ -370,6 +379,7 @@ pub fn elastic_mode(p: &ElasticModeParams) -> Result<Vec<ElasticCurve>> {
             stiffness_n_per_m: k,
             fitted_slope_n_per_m: fitted,
             slope_error_rel: (fitted - k) / k,
+            true_slope_n_per_m: slope(&true_fit),
             max_line_deviation_n: dev,
             max_line_deviation_rel: dev / (k * d_span.max(1e-12)),
             any_slip: samples.iter().any(|s| s.slipping),

@@ -59,10 +59,11 @@ fn fig8b_elastic_mode_is_linear_and_returns() {
         )
         .unwrap();
         eprintln!(
-            "elastic k={} N/m: slope {:.2} N/m ({:+.2} %), max line deviation {:.3} N ({:.2} %), slip {}, return error {:+.3} mm",
+            "elastic k={} N/m: slope {:.2} N/m ({:+.2} %; true hand force vs true depth {:.2} N/m), max line deviation {:.3} N ({:.2} %), slip {}, return error {:+.3} mm",
             c.stiffness_n_per_m,
             c.fitted_slope_n_per_m,
             100.0 * c.slope_error_rel,
+            c.true_slope_n_per_m,
             c.max_line_deviation_n,
             100.0 * c.max_line_deviation_rel,
             c.any_slip,
@@ -75,6 +76,13 @@ fn fig8b_elastic_mode_is_linear_and_returns() {
             c.fitted_slope_n_per_m
         );
         assert!(!c.any_slip, "k={} slipped", c.stiffness_n_per_m);
+        let true_err = (c.true_slope_n_per_m - c.stiffness_n_per_m) / c.stiffness_n_per_m;
+        assert!(
+            true_err.abs() < 0.05,
+            "k={} true slope {}",
+            c.stiffness_n_per_m,
+            c.true_slope_n_per_m
+        );
         assert!(
             c.return_error_m.abs() < 5e-4,
             "k={} return error {}",
