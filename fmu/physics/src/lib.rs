@@ -1,1 +1,93 @@
-//! placeholder
+//! # ves-physics — the endoscope–colon contact model of VES
+//!
+//! Pure physics core (no FFI, no file I/O) of the virtual endoscope simulator. It follows
+//! the VES paper (Ikuta et al., section 5, eqs. 3–11) in 3D, with the frictional contact of
+//! every step posed as one small convex conic program solved by [Clarabel].
+//!
+//! ```text
+//!  Scenario (TOML) ──► Simulation::new ──► step(h, DriveInputs) ──► StepOutputs
+//!                         │  ScopeModel  (discretized chain, scope.rs)
+//!                         │  Tube        (guide + colon centreline, colon.rs)
+//!                         └─ Clarabel    (fixed-structure conic program, sim.rs)
+//! ```
+//!
+//! ## Model
+//! **Endoscope.** A chain of N segments between nodes x₀ (handle) … x_N (tip), with one roll
+//! angle θ_j per segment (measured from a frame parallel-transported along the chain, so the
+//! discrete twist is θ_j − θ_{j−1}). Generalized coordinates are *node* coordinates
+//! (maximal coordinates) so the stiffness stays banded and the contact Jacobian sparse.
+//! The elastic energy is
+//!
+//! ```text
+//!  E = Σ_j ½ (EA/ℓ_j)(|e_j| − ℓ_j)²                         axial
+//!    + Σ_i ½ (EI_i/l̄_i) |κb_i − κ̄_i|²,  κb_i = 2 e_{i−1}×e_i /(|e_{i−1}||e_i| + e_{i−1}·e_i)
+//!    + Σ_i ½ (GJ/l̄_i)(θ_i − θ_{i−1})²                        twist
+//! ```
+//!
+//! where |κb| = 2 tan(φ/2) for the turning angle φ at the joint, joint 0 is the handle clamp
+//! (a ghost segment along the insertion axis, l̄₀ = ℓ₀/2), and κ̄_i is the rest curvature of
+//! the distal bending section set by the two tip-angulation inputs (up/down about the
+//! material axis m₂, left/right about −m₁). Segment lengths may grow from tip to root
+//! (geometric grading), as the paper prescribes. Gravity acts on lumped node masses (the
+//! G(q) term); viscous terms are node drag, joint bending/twist/axial viscosity and the root
+//! thrust/roll joint damping (the paper's D q̇).
+//!
+//! **Quasi-static mode** (the paper's eq. 7): inertia and Coriolis terms dropped, viscous
+//! term kept, so D v = f(x) + Jᵀλ. **Dynamic mode** adds lumped masses and roll inertia
+//! (eq. 3 with M diagonal; the Coriolis term of a node chain vanishes).
+//!
+//! **Drive.** The whole scope is simulated; the part outside the body lies in a straight,
+//! frictionless guide (the backward extension of the colon's initial tangent), so length
+//! enters the colon continuously, with no popping or energy injection. The handle node is
+//! pinned laterally; its axial position and roll are prescribed (*motion-driven*: handle
+//! force and torque are the outputs) or its thrust force and twist torque are prescribed
+//! (*force-driven*: insertion depth and roll are the outputs).
+//!
+//! **Colon.** A tube around a centreline (eq. 5) with radius R = φ(s) (eq. 6), closed by a
+//! flat cap (the cecum). Contact judgement (eqs. 8–9): for each node, the distance l_i to the
+//! nearest centreline point (local, warm-started search) is compared with R − r; the wall is
+//! a spring–damper K_d, D_d per contact point. Friction is Coulomb with a static
+//! coefficient μ_s governing stick and a kinetic μ_d for the sliding force (eqs. 10–11): a
+//! contact that slid in the previous step uses μ_d, otherwise μ_s.
+//!
+//! ## The conic program of one step (step h)
+//! ```text
+//!  minimize    ½ vᵀ H v + qᵀ v + Σ_i ½ γ_iᵀ R_i γ_i
+//!  subject to  S_i (J_i v + R_i γ_i − v̂_i) ∈ SOC(3)     S_i = diag(1, μ_i, μ_i)
+//!              G v = g                                 handle constraints (zero cone)
+//!
+//!  H = M + h D + h² K      (M = 0 in quasi-static mode; K the Gauss–Newton elastic stiffness)
+//!  q = −(M v⁻ + h f(x⁻))
+//!  R_n = 1 / (h K_d (h + τ_d)),  τ_d = D_d / K_d;   R_t = σ · J diag(H)⁻¹ Jᵀ
+//!  v̂_i = (−φ_i / (h + τ_d), 0, 0),  φ_i the signed gap
+//! ```
+//! The optimality conditions give γ = S y with y in the (self-dual) second-order cone, i.e.
+//! ‖γ_t‖ ≤ μ γ_n, and, in contact, γ_n = h (K_d (−φ_i − h u_n) − D_d u_n): the wall
+//! spring–damper of eq. 8 evaluated at the end of the step. The wall force is γ/h.
+//!
+//! Implementation notes: one contact slot per node plus one cap slot on the tip, so the
+//! sparsity pattern never changes and every step only updates P, q, A, b (presolve and zero
+//! dropping off); the problem is non-dimensionalized by Jacobi scaling (v = Σ ṽ with
+//! Σ = diag(H)^{−½}, γ scaled by R_n^{−½}); `AlmostSolved` is accepted and counted; a
+//! failed solve is retried as two half steps (twice), then a typed [`StepError`] is returned.
+//!
+//! [Clarabel]: https://clarabel.org
+#![forbid(unsafe_code)]
+
+pub mod colon;
+pub mod error;
+pub mod geometry;
+pub mod program;
+pub mod runner;
+pub mod scenario;
+pub mod scope;
+pub mod sim;
+pub mod sparse;
+
+pub use error::{ScenarioError, StepError};
+pub use program::Program;
+pub use runner::{RunSummary, Runner};
+pub use scenario::{DriveMode, ModelMode, Scenario};
+pub use sim::{
+    ContactOutput, DriveInputs, Simulation, SolveStatus, SolverStats, State, StepOutputs,
+};

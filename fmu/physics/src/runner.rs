@@ -1,0 +1,118 @@
+//! Running a scenario to its end: fixed internal steps, scripted drive, running summary.
+//! Pure (no I/O): records go to a caller-supplied sink.
+
+use crate::error::{ScenarioError, StepError};
+use crate::scenario::Scenario;
+use crate::sim::{Simulation, StepOutputs};
+
+/// Summary of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RunSummary {
+    /// Internal steps taken.
+    pub steps: u64,
+    /// Simulated time [s].
+    pub sim_time: f64,
+    /// Peak |handle force| [N].
+    pub peak_handle_force: f64,
+    /// Mean |handle force| over steps [N].
+    pub mean_handle_force: f64,
+    /// Peak |handle torque| [N·m].
+    pub peak_handle_torque: f64,
+    /// Final tip position [m].
+    pub final_tip: [f64; 3],
+    /// Final insertion depth [m].
+    pub final_depth: f64,
+    /// Solves accepted as `AlmostSolved`.
+    pub almost_solved: u64,
+    /// Halved-step retries.
+    pub retries: u64,
+    /// Mean interior-point iterations per step.
+    pub mean_iterations: f64,
+}
+
+/// Drives a [`Simulation`] through its scenario.
+#[derive(Debug)]
+pub struct Runner {
+    pub sim: Simulation,
+    steps_total: u64,
+    summary: RunSummary,
+    force_sum: f64,
+    iter_sum: f64,
+}
+
+impl Runner {
+    /// Builds the simulation of `scenario`.
+    pub fn new(scenario: &Scenario) -> Result<Runner, ScenarioError> {
+        let sim = Simulation::new(scenario)?;
+        let steps_total = (scenario.duration / scenario.internal_step)
+            .round()
+            .max(1.0) as u64;
+        Ok(Runner {
+            sim,
+            steps_total,
+            summary: RunSummary::default(),
+            force_sum: 0.0,
+            iter_sum: 0.0,
+        })
+    }
+
+    /// Number of internal steps the whole run takes.
+    #[must_use]
+    pub fn total_steps(&self) -> u64 {
+        self.steps_total
+    }
+
+    /// Takes one scripted internal step and updates the summary.
+    pub fn step(&mut self) -> Result<&StepOutputs, StepError> {
+        let h = self.sim.scenario().internal_step;
+        // Step k ends exactly at (k+1)·h (no accumulated rounding in the drive programs).
+        let k = self.summary.steps;
+        let t_end = (k + 1) as f64 * h;
+        let h_eff = t_end - self.sim.time();
+        let inp = self.sim.inputs_at(t_end);
+        let out = self.sim.step(h_eff, &inp)?;
+        let s = &mut self.summary;
+        s.steps += 1;
+        s.sim_time = out.time;
+        s.peak_handle_force = s.peak_handle_force.max(out.handle_force.abs());
+        s.peak_handle_torque = s.peak_handle_torque.max(out.handle_torque.abs());
+        self.force_sum += out.handle_force.abs();
+        self.iter_sum += f64::from(out.solver_iterations);
+        s.mean_handle_force = self.force_sum / s.steps as f64;
+        s.mean_iterations = self.iter_sum / s.steps as f64;
+        s.final_tip = [out.tip_position.x, out.tip_position.y, out.tip_position.z];
+        s.final_depth = out.insertion_depth;
+        let st = self.sim.stats();
+        s.almost_solved = st.almost_solved;
+        s.retries = st.halved_retries;
+        Ok(self.sim.outputs())
+    }
+
+    /// Whether the run reached its duration.
+    #[must_use]
+    pub fn done(&self) -> bool {
+        self.summary.steps >= self.steps_total
+    }
+
+    /// Runs to the end, handing every `output.every`-th step (and the last) to `sink`.
+    pub fn run(
+        &mut self,
+        mut sink: impl FnMut(&StepOutputs, &Simulation),
+    ) -> Result<RunSummary, StepError> {
+        let every = self.sim.scenario().output.every as u64;
+        sink(self.sim.outputs(), &self.sim);
+        while !self.done() {
+            self.step()?;
+            if self.summary.steps % every == 0 || self.done() {
+                sink(self.sim.outputs(), &self.sim);
+            }
+        }
+        Ok(self.summary)
+    }
+
+    /// Summary so far.
+    #[must_use]
+    pub fn summary(&self) -> RunSummary {
+        self.summary
+    }
+}

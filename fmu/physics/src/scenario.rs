@@ -1,0 +1,634 @@
+//! Scenario files (TOML): scope, colon, contact law, drive program, run control.
+//!
+//! All quantities are SI (m, s, N, rad, kg). Every table denies unknown fields, and
+//! [`Scenario::validate`] rejects out-of-range values with an error that names the
+//! field, the value and the allowed range. See `fmu/physics/scenarios/default.toml`
+//! for a documented example (it is the embedded default scenario).
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::ScenarioError;
+use crate::program::Program;
+
+/// The embedded default scenario: the VES paper's Fig. 12 setup.
+pub const DEFAULT_SCENARIO_TOML: &str = include_str!("../scenarios/default.toml");
+
+/// A complete simulation scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Free text shown in summaries.
+    #[serde(default)]
+    pub name: String,
+    /// Simulated duration [s].
+    pub duration: f64,
+    /// Internal (physics) time step [s].
+    pub internal_step: f64,
+    /// `quasi_static` (the paper's eq. 7: inertia dropped, viscous term kept) or `dynamic`.
+    #[serde(default)]
+    pub mode: ModelMode,
+    pub scope: ScopeSpec,
+    pub colon: ColonSpec,
+    pub contact: ContactSpec,
+    pub drive: DriveSpec,
+    /// Gravity vector [m/s²] (the G(q) term of eq. 7); acts only if `scope.mass_per_length > 0`.
+    #[serde(default = "default_gravity")]
+    pub gravity: [f64; 3],
+    #[serde(default)]
+    pub solver: SolverSpec,
+    #[serde(default)]
+    pub output: OutputSpec,
+}
+
+fn default_gravity() -> [f64; 3] {
+    [0.0, 0.0, -9.81]
+}
+
+/// Quasi-static (eq. 7) or dynamic (eq. 3 with lumped mass) time stepping.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModelMode {
+    #[default]
+    QuasiStatic,
+    Dynamic,
+}
+
+/// The endoscope: a chain of segments, numbered from the handle (root) to the tip.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScopeSpec {
+    /// Working length [m] (handle to tip).
+    pub length: f64,
+    /// Number of segments (links); nodes = segments + 1.
+    pub segments: usize,
+    /// Ratio root-segment length / tip-segment length (1 = uniform; the paper grows links
+    /// from tip to root, so values ≥ 1 are typical). Lengths form a geometric progression.
+    #[serde(default = "one")]
+    pub grading: f64,
+    /// Outer radius [m].
+    pub radius: f64,
+    /// Flexural rigidity EI of the shaft [N·m²].
+    pub bending_stiffness: f64,
+    /// Torsional rigidity GJ [N·m²/rad].
+    pub torsional_stiffness: f64,
+    /// Axial rigidity EA [N]; large values approximate an inextensible scope.
+    pub axial_stiffness: f64,
+    /// Bending viscosity [N·m²·s] (moment = this × curvature rate).
+    pub bending_damping: f64,
+    /// Torsional viscosity [N·m²·s/rad].
+    #[serde(default)]
+    pub torsional_damping: f64,
+    /// Axial viscosity [N·s].
+    #[serde(default)]
+    pub axial_damping: f64,
+    /// Translational viscous drag per unit length [N·s/m²] (lubricated lumen).
+    pub drag: f64,
+    /// Roll viscous drag per unit length [N·m·s/(rad·m)].
+    pub roll_drag: f64,
+    /// Viscous damping of the root thrust joint [N·s/m] (the paper's D on the thrust DOF).
+    #[serde(default)]
+    pub thrust_damping: f64,
+    /// Viscous damping of the root roll joint [N·m·s/rad].
+    #[serde(default)]
+    pub roll_damping: f64,
+    /// Mass per unit length [kg/m] (0 = massless: no gravity; not allowed in dynamic mode).
+    #[serde(default)]
+    pub mass_per_length: f64,
+    /// Distal bending section with its own EI and the tip-angulation rest curvature.
+    #[serde(default)]
+    pub bending_section: Option<BendingSectionSpec>,
+    /// Handle "up" direction (defines the material frame for up/down angulation).
+    #[serde(default = "default_up")]
+    pub up: [f64; 3],
+}
+
+fn one() -> f64 {
+    1.0
+}
+fn default_up() -> [f64; 3] {
+    [0.0, 0.0, 1.0]
+}
+
+/// The distal bending section of a colonoscope.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BendingSectionSpec {
+    /// Length from the tip [m].
+    pub length: f64,
+    /// Flexural rigidity EI of the bending section [N·m²].
+    pub bending_stiffness: f64,
+}
+
+/// The colon: a tube around a centreline, entered through a straight guide.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ColonSpec {
+    /// The centreline S(r) = 0 (eq. 5). It starts at the anus; the insertion axis is its
+    /// initial tangent.
+    pub centreline: CentrelineSpec,
+    /// Lumen radius R = φ(s) (eq. 6), s = arc length from the anus [m].
+    pub radius: RadiusSpec,
+    /// Close the far end with a flat cap (the cecum).
+    #[serde(default = "yes")]
+    pub cap: bool,
+    /// Radial clearance of the straight, frictionless guide outside the body [m].
+    #[serde(default = "default_clearance")]
+    pub guide_clearance: f64,
+    /// Length over which the guide widens to the lumen radius inside the anus [m].
+    #[serde(default = "default_funnel")]
+    pub funnel_length: f64,
+    /// Spacing of the polyline sampled from analytic centrelines [m].
+    #[serde(default = "default_sample")]
+    pub sample_spacing: f64,
+}
+
+fn yes() -> bool {
+    true
+}
+fn default_clearance() -> f64 {
+    5e-4
+}
+fn default_funnel() -> f64 {
+    0.02
+}
+fn default_sample() -> f64 {
+    2e-3
+}
+
+/// Centreline shapes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum CentrelineSpec {
+    /// The paper's cubic parabola: y = coefficient·x³ for 0 ≤ x ≤ length_x (in the x–y plane),
+    /// followed by an optional straight run `tail` along the end tangent.
+    CubicParabola {
+        length_x: f64,
+        coefficient: f64,
+        #[serde(default)]
+        tail: f64,
+    },
+    /// Straight line of the given length along +x.
+    Straight { length: f64 },
+    /// Polyline through the points [m] (first point = anus).
+    Polyline { points: Vec<[f64; 3]> },
+    /// Centripetal Catmull–Rom spline through the points [m].
+    Spline { points: Vec<[f64; 3]> },
+    /// Straight `lead` along +x, then a circular arc of `radius` turning by `angle` [rad] in
+    /// the x–y plane, then a straight `tail`.
+    Arc {
+        #[serde(default)]
+        lead: f64,
+        radius: f64,
+        angle: f64,
+        #[serde(default)]
+        tail: f64,
+    },
+    /// Helix around +x: `radius`, `pitch` [m/turn], `turns`, after a straight `lead`.
+    Helix {
+        #[serde(default)]
+        lead: f64,
+        radius: f64,
+        pitch: f64,
+        turns: f64,
+    },
+}
+
+/// Lumen radius profile.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum RadiusSpec {
+    Constant {
+        value: f64,
+    },
+    /// Piecewise linear in arc length `s` [m], held constant outside.
+    Table {
+        s: Vec<f64>,
+        value: Vec<f64>,
+    },
+}
+
+/// Contact law (eqs. 8–11).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactSpec {
+    /// Wall elasticity K_d per contact point [N/m].
+    pub wall_stiffness: f64,
+    /// Wall viscosity D_d per contact point [N·s/m].
+    pub wall_damping: f64,
+    /// Static friction coefficient μ_s (governs stick).
+    pub mu_static: f64,
+    /// Kinetic friction coefficient μ_d (sliding force), μ_d ≤ μ_s.
+    pub mu_kinetic: f64,
+    /// Stiffness of the guide outside the body [N/m] (frictionless).
+    #[serde(default = "default_guide_stiffness")]
+    pub guide_stiffness: f64,
+}
+
+fn default_guide_stiffness() -> f64 {
+    2e4
+}
+
+/// How the proximal end is driven.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DriveSpec {
+    /// `motion` (insertion depth and roll prescribed) or `force` (thrust and twist prescribed).
+    pub mode: DriveMode,
+    /// Insertion depth [m] over time (motion mode).
+    #[serde(default)]
+    pub insertion: Program,
+    /// Roll angle [rad] over time (motion mode).
+    #[serde(default)]
+    pub roll: Program,
+    /// Thrust force [N] along the insertion axis (force mode).
+    #[serde(default)]
+    pub thrust: Program,
+    /// Twist torque [N·m] about the insertion axis (force mode).
+    #[serde(default)]
+    pub twist: Program,
+    /// Tip angulation up/down [rad] (total bending-section angle).
+    #[serde(default)]
+    pub angulation_ud: Program,
+    /// Tip angulation left/right [rad].
+    #[serde(default)]
+    pub angulation_lr: Program,
+    /// Insertion depth at t = 0 [m] (length of scope beyond the anus).
+    #[serde(default)]
+    pub initial_depth: f64,
+}
+
+/// Drive mode of the root joint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DriveMode {
+    Motion,
+    Force,
+}
+
+/// Solver settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverSpec {
+    /// Tangential regularization σ (R_t = σ·w).
+    #[serde(default = "default_sigma")]
+    pub sigma: f64,
+    /// Acary–Cadoux fixed-point passes removing the sliding "ride-high" of the convex relaxation.
+    #[serde(default)]
+    pub fixed_point_passes: usize,
+    /// Interior-point iteration limit.
+    #[serde(default = "default_max_iter")]
+    pub max_iterations: u32,
+    /// Relative slip speed [m/s] below which a sliding contact re-sticks.
+    #[serde(default = "default_stick_speed")]
+    pub stick_speed: f64,
+}
+
+fn default_sigma() -> f64 {
+    1e-3
+}
+fn default_max_iter() -> u32 {
+    100
+}
+fn default_stick_speed() -> f64 {
+    1e-4
+}
+
+impl Default for SolverSpec {
+    fn default() -> Self {
+        SolverSpec {
+            sigma: default_sigma(),
+            fixed_point_passes: 0,
+            max_iterations: default_max_iter(),
+            stick_speed: default_stick_speed(),
+        }
+    }
+}
+
+/// What to write.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSpec {
+    /// Write every n-th internal step.
+    #[serde(default = "default_every")]
+    pub every: usize,
+    /// Column groups: any of `handle`, `wrench`, `tip`, `energy`, `solver`, `contacts`, `nodes`.
+    #[serde(default = "default_fields")]
+    pub fields: Vec<String>,
+}
+
+fn default_every() -> usize {
+    10
+}
+fn default_fields() -> Vec<String> {
+    ["handle", "wrench", "tip", "energy", "solver"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+}
+
+impl Default for OutputSpec {
+    fn default() -> Self {
+        OutputSpec {
+            every: default_every(),
+            fields: default_fields(),
+        }
+    }
+}
+
+/// Known output groups.
+pub const OUTPUT_GROUPS: &[&str] = &[
+    "handle", "wrench", "tip", "energy", "solver", "contacts", "nodes",
+];
+
+fn positive(field: &str, v: f64) -> Result<(), ScenarioError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(ScenarioError::invalid(field, v, "a finite number > 0"))
+    }
+}
+
+fn non_negative(field: &str, v: f64) -> Result<(), ScenarioError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(ScenarioError::invalid(field, v, "a finite number >= 0"))
+    }
+}
+
+fn finite_vec(field: &str, v: &[f64; 3]) -> Result<(), ScenarioError> {
+    for (k, x) in v.iter().enumerate() {
+        if !x.is_finite() {
+            return Err(ScenarioError::invalid(
+                format!("{field}[{k}]"),
+                *x,
+                "a finite number",
+            ));
+        }
+    }
+    Ok(())
+}
+
+impl Scenario {
+    /// Parses and validates a TOML scenario.
+    pub fn from_toml_str(text: &str) -> Result<Scenario, ScenarioError> {
+        let s: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// The embedded default (VES Fig. 12) scenario.
+    #[must_use]
+    pub fn default_fig12() -> Scenario {
+        Scenario::from_toml_str(DEFAULT_SCENARIO_TOML).expect("embedded default scenario is valid")
+    }
+
+    /// Serializes back to TOML.
+    pub fn to_toml_string(&self) -> String {
+        toml::to_string_pretty(self).expect("scenario serializes")
+    }
+
+    /// Checks every value; the error names the field, the value and the allowed range.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        positive("duration", self.duration)?;
+        positive("internal_step", self.internal_step)?;
+        if self.internal_step > self.duration {
+            return Err(ScenarioError::invalid(
+                "internal_step",
+                self.internal_step,
+                format!("<= duration ({})", self.duration),
+            ));
+        }
+        finite_vec("gravity", &self.gravity)?;
+        let sc = &self.scope;
+        positive("scope.length", sc.length)?;
+        if sc.segments < 2 || sc.segments > 2000 {
+            return Err(ScenarioError::invalid(
+                "scope.segments",
+                sc.segments as f64,
+                "an integer in 2..=2000",
+            ));
+        }
+        positive("scope.grading", sc.grading)?;
+        positive("scope.radius", sc.radius)?;
+        positive("scope.bending_stiffness", sc.bending_stiffness)?;
+        positive("scope.torsional_stiffness", sc.torsional_stiffness)?;
+        positive("scope.axial_stiffness", sc.axial_stiffness)?;
+        non_negative("scope.bending_damping", sc.bending_damping)?;
+        non_negative("scope.torsional_damping", sc.torsional_damping)?;
+        non_negative("scope.axial_damping", sc.axial_damping)?;
+        non_negative("scope.thrust_damping", sc.thrust_damping)?;
+        non_negative("scope.roll_damping", sc.roll_damping)?;
+        non_negative("scope.mass_per_length", sc.mass_per_length)?;
+        if self.mode == ModelMode::QuasiStatic {
+            positive("scope.drag", sc.drag)?;
+            positive("scope.roll_drag", sc.roll_drag)?;
+        } else {
+            non_negative("scope.drag", sc.drag)?;
+            non_negative("scope.roll_drag", sc.roll_drag)?;
+            positive("scope.mass_per_length", sc.mass_per_length)?;
+        }
+        finite_vec("scope.up", &sc.up)?;
+        if let Some(b) = &sc.bending_section {
+            positive("scope.bending_section.length", b.length)?;
+            if b.length >= sc.length {
+                return Err(ScenarioError::invalid(
+                    "scope.bending_section.length",
+                    b.length,
+                    format!("< scope.length ({})", sc.length),
+                ));
+            }
+            positive(
+                "scope.bending_section.bending_stiffness",
+                b.bending_stiffness,
+            )?;
+        }
+        let co = &self.colon;
+        positive("colon.guide_clearance", co.guide_clearance)?;
+        positive("colon.funnel_length", co.funnel_length)?;
+        positive("colon.sample_spacing", co.sample_spacing)?;
+        self.validate_centreline()?;
+        match &co.radius {
+            RadiusSpec::Constant { value } => {
+                positive("colon.radius.value", *value)?;
+                if *value <= sc.radius {
+                    return Err(ScenarioError::invalid(
+                        "colon.radius.value",
+                        *value,
+                        format!("> scope.radius ({})", sc.radius),
+                    ));
+                }
+            }
+            RadiusSpec::Table { s, value } => {
+                if s.is_empty() || s.len() != value.len() {
+                    return Err(ScenarioError::Invalid {
+                        field: "colon.radius.s".into(),
+                        value: format!("{} positions, {} radii", s.len(), value.len()),
+                        allowed: "at least one point, as many positions as radii".into(),
+                    });
+                }
+                for (k, (&sk, &rk)) in s.iter().zip(value).enumerate() {
+                    if !sk.is_finite() || (k > 0 && sk <= s[k - 1]) {
+                        return Err(ScenarioError::invalid(
+                            format!("colon.radius.s[{k}]"),
+                            sk,
+                            "finite, strictly increasing positions",
+                        ));
+                    }
+                    positive(&format!("colon.radius.value[{k}]"), rk)?;
+                    if rk <= sc.radius {
+                        return Err(ScenarioError::invalid(
+                            format!("colon.radius.value[{k}]"),
+                            rk,
+                            format!("> scope.radius ({})", sc.radius),
+                        ));
+                    }
+                }
+            }
+        }
+        let ct = &self.contact;
+        positive("contact.wall_stiffness", ct.wall_stiffness)?;
+        non_negative("contact.wall_damping", ct.wall_damping)?;
+        positive("contact.guide_stiffness", ct.guide_stiffness)?;
+        non_negative("contact.mu_static", ct.mu_static)?;
+        non_negative("contact.mu_kinetic", ct.mu_kinetic)?;
+        if ct.mu_kinetic > ct.mu_static {
+            return Err(ScenarioError::invalid(
+                "contact.mu_kinetic",
+                ct.mu_kinetic,
+                format!("<= contact.mu_static ({})", ct.mu_static),
+            ));
+        }
+        let d = &self.drive;
+        d.insertion.validate("drive.insertion")?;
+        d.roll.validate("drive.roll")?;
+        d.thrust.validate("drive.thrust")?;
+        d.twist.validate("drive.twist")?;
+        d.angulation_ud.validate("drive.angulation_ud")?;
+        d.angulation_lr.validate("drive.angulation_lr")?;
+        if !(d.initial_depth.is_finite() && d.initial_depth >= 0.0 && d.initial_depth <= sc.length)
+        {
+            return Err(ScenarioError::invalid(
+                "drive.initial_depth",
+                d.initial_depth,
+                format!("0 ..= scope.length ({})", sc.length),
+            ));
+        }
+        let so = &self.solver;
+        positive("solver.sigma", so.sigma)?;
+        positive("solver.stick_speed", so.stick_speed)?;
+        if so.max_iterations == 0 {
+            return Err(ScenarioError::invalid(
+                "solver.max_iterations",
+                0.0,
+                "an integer >= 1",
+            ));
+        }
+        if so.fixed_point_passes > 5 {
+            return Err(ScenarioError::invalid(
+                "solver.fixed_point_passes",
+                so.fixed_point_passes as f64,
+                "0..=5",
+            ));
+        }
+        if self.output.every == 0 {
+            return Err(ScenarioError::invalid(
+                "output.every",
+                0.0,
+                "an integer >= 1",
+            ));
+        }
+        for f in &self.output.fields {
+            if !OUTPUT_GROUPS.contains(&f.as_str()) {
+                return Err(ScenarioError::Invalid {
+                    field: "output.fields".into(),
+                    value: format!("{f:?}"),
+                    allowed: format!("one of {OUTPUT_GROUPS:?}"),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    fn validate_centreline(&self) -> Result<(), ScenarioError> {
+        let check_points = |name: &str, pts: &[[f64; 3]]| -> Result<(), ScenarioError> {
+            for (k, p) in pts.iter().enumerate() {
+                finite_vec(&format!("colon.centreline.points[{k}]"), p)?;
+            }
+            let mut distinct = 1;
+            for k in 1..pts.len() {
+                let d = ((pts[k][0] - pts[k - 1][0]).powi(2)
+                    + (pts[k][1] - pts[k - 1][1]).powi(2)
+                    + (pts[k][2] - pts[k - 1][2]).powi(2))
+                .sqrt();
+                if d < 1e-9 {
+                    return Err(ScenarioError::Invalid {
+                        field: format!("colon.centreline.points[{k}]"),
+                        value: format!("{:?} (same as point {})", pts[k], k - 1),
+                        allowed: "no duplicate consecutive points".into(),
+                    });
+                }
+                distinct += 1;
+            }
+            if distinct < 2 {
+                return Err(ScenarioError::Invalid {
+                    field: "colon.centreline.points".into(),
+                    value: format!("{} point(s)", pts.len()),
+                    allowed: format!("at least 2 distinct points for a {name}"),
+                });
+            }
+            Ok(())
+        };
+        match &self.colon.centreline {
+            CentrelineSpec::CubicParabola {
+                length_x,
+                coefficient,
+                tail,
+            } => {
+                positive("colon.centreline.length_x", *length_x)?;
+                if !coefficient.is_finite() {
+                    return Err(ScenarioError::invalid(
+                        "colon.centreline.coefficient",
+                        *coefficient,
+                        "a finite number",
+                    ));
+                }
+                non_negative("colon.centreline.tail", *tail)
+            }
+            CentrelineSpec::Straight { length } => positive("colon.centreline.length", *length),
+            CentrelineSpec::Polyline { points } => check_points("polyline", points),
+            CentrelineSpec::Spline { points } => check_points("spline", points),
+            CentrelineSpec::Arc {
+                lead,
+                radius,
+                angle,
+                tail,
+            } => {
+                non_negative("colon.centreline.lead", *lead)?;
+                positive("colon.centreline.radius", *radius)?;
+                if !(angle.is_finite()
+                    && angle.abs() > 0.0
+                    && angle.abs() <= 2.0 * std::f64::consts::PI)
+                {
+                    return Err(ScenarioError::invalid(
+                        "colon.centreline.angle",
+                        *angle,
+                        "0 < |angle| <= 2π",
+                    ));
+                }
+                non_negative("colon.centreline.tail", *tail)
+            }
+            CentrelineSpec::Helix {
+                lead,
+                radius,
+                pitch,
+                turns,
+            } => {
+                non_negative("colon.centreline.lead", *lead)?;
+                positive("colon.centreline.radius", *radius)?;
+                positive("colon.centreline.pitch", *pitch)?;
+                positive("colon.centreline.turns", *turns)
+            }
+        }
+    }
+}
