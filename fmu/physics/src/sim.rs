@@ -110,10 +110,17 @@ pub struct StepOutputs {
     pub tip_position: V3,
     /// Tip direction (unit).
     pub tip_direction: V3,
+    /// Node positions [m], handle (0) to tip (N).
+    pub nodes: Vec<V3>,
     /// Contact slots (one per node on the wall, plus the cap slot on the tip).
     pub contacts: Vec<ContactOutput>,
     /// Total contact force per node (wall + cap) [N], world frame.
     pub node_contact_force: Vec<V3>,
+    /// Resultant of all contact forces the colon (not the guide) exerts on the scope [N],
+    /// world frame: the reactive force of the paper's Fig. 12(c).
+    pub colon_force: V3,
+    /// Component of [`Self::colon_force`] resisting insertion (−F·axis) [N].
+    pub colon_axial_force: f64,
     /// Number of loaded contacts inside the body.
     pub contact_count: usize,
     /// Largest contact force magnitude inside the body [N].
@@ -162,6 +169,30 @@ impl SolveStatus {
             SolveStatus::AlmostSolved => 2,
         }
     }
+}
+
+/// A conic program as posed to Clarabel: minimize ½xᵀPx + qᵀx s.t. b − Ax ∈ K, with K =
+/// {0}^zero_cone × SOC(3)^soc3_cones; P upper-triangular CSC. Includes Clarabel's solution.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ConicProblem {
+    pub n: usize,
+    pub m: usize,
+    pub p_colptr: Vec<usize>,
+    pub p_rowval: Vec<usize>,
+    pub p_nzval: Vec<f64>,
+    pub q: Vec<f64>,
+    pub a_colptr: Vec<usize>,
+    pub a_rowval: Vec<usize>,
+    pub a_nzval: Vec<f64>,
+    pub b: Vec<f64>,
+    pub zero_cone: usize,
+    pub soc3_cones: usize,
+    /// Clarabel's primal solution.
+    pub x: Vec<f64>,
+    /// Clarabel's dual solution.
+    pub z: Vec<f64>,
+    /// Clarabel's primal objective.
+    pub objective: f64,
 }
 
 /// Solver bookkeeping across the run.
@@ -1010,6 +1041,46 @@ impl Simulation {
         Ok(())
     }
 
+    /// Takes a step of `h` with `inputs` and returns its outputs, then restores the state,
+    /// the outputs and the counters as they were: a side-effect-free "what if" used for
+    /// finite-difference haptic stiffness (directional derivatives).
+    pub fn probe(&mut self, h: f64, inputs: &DriveInputs) -> Result<StepOutputs, StepError> {
+        let state = self.state.clone();
+        let outputs = self.outputs.clone();
+        let stats = self.stats;
+        let drive = self.drive;
+        let r = self.step(h, inputs).map(|o| o.clone());
+        self.state = state;
+        self.outputs = outputs;
+        self.stats = stats;
+        self.drive = drive;
+        r
+    }
+
+    /// The conic program of the last solve, in Clarabel's (scaled) form, as plain data: for
+    /// cross-checking with an independent solver.
+    #[must_use]
+    pub fn last_problem(&self) -> ConicProblem {
+        let s = self.solver.as_ref();
+        ConicProblem {
+            n: self.st.p_pat.n,
+            m: self.st.a_pat.m,
+            p_colptr: self.st.p_pat.colptr.clone(),
+            p_rowval: self.st.p_pat.rowval.clone(),
+            p_nzval: self.p_nz.clone(),
+            q: self.q.clone(),
+            a_colptr: self.st.a_pat.colptr.clone(),
+            a_rowval: self.st.a_pat.rowval.clone(),
+            a_nzval: self.a_nz.clone(),
+            b: self.b.clone(),
+            zero_cone: self.st.n_eq,
+            soc3_cones: self.st.n_slots,
+            x: s.map(|s| s.solution.x.clone()).unwrap_or_default(),
+            z: s.map(|s| s.solution.z.clone()).unwrap_or_default(),
+            objective: s.map(|s| s.solution.obj_val).unwrap_or(f64::NAN),
+        }
+    }
+
     // ---- model-exchange view ------------------------------------------------------------
 
     /// Number of continuous states: node positions (3 per node) and segment rolls.
@@ -1360,6 +1431,7 @@ impl Simulation {
         let mut friction_power = 0.0;
         let mut wall_damp_power = 0.0;
         let (mut count, mut fmax, mut pen) = (0usize, 0.0f64, 0.0f64);
+        let mut colon_force = V3::zeros();
         let stick_speed = self.scenario.solver.stick_speed;
         for sl in 0..self.st.n_slots {
             let g = self.slot_geom[sl];
@@ -1404,6 +1476,9 @@ impl Simulation {
                 s: g.s,
             };
             node_force[i] += fn_vec + ft_vec;
+            if g.inside {
+                colon_force += fn_vec + ft_vec;
+            }
             if g.inside && active {
                 count += 1;
                 fmax = fmax.max((fn_vec + ft_vec).norm());
@@ -1492,6 +1567,8 @@ impl Simulation {
         }
         self.outputs.contacts = contacts;
         self.outputs.node_contact_force = node_force;
+        self.outputs.colon_force = colon_force;
+        self.outputs.colon_axial_force = -colon_force.dot(&self.tube.axis);
         self.outputs.contact_count = count;
         self.outputs.max_contact_force = fmax;
         self.outputs.max_penetration = pen.max(0.0);
@@ -1512,6 +1589,7 @@ impl Simulation {
         let n = self.model.n_seg;
         let x = &self.state.x;
         self.outputs.time = self.state.time;
+        self.outputs.nodes.clone_from(x);
         self.outputs.tip_position = x[n];
         self.outputs.tip_direction = (x[n] - x[n - 1]).normalize();
         self.outputs.insertion_depth = self.insertion_depth();

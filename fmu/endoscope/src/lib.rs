@@ -1,0 +1,1 @@
+//! VesEndoscope FMU (in progress).

@@ -1,0 +1,159 @@
+//! CSV output of step results, by column group (`output.fields` of the scenario).
+
+use std::io::Write;
+
+use anyhow::Result;
+use ves_physics::StepOutputs;
+
+/// Writes [`StepOutputs`] rows with the selected column groups.
+pub struct CsvWriter<W: Write> {
+    w: W,
+    fields: Vec<String>,
+    n_nodes: usize,
+}
+
+impl<W: Write> CsvWriter<W> {
+    pub fn new(w: W, fields: &[String], n_nodes: usize) -> Self {
+        CsvWriter {
+            w,
+            fields: fields.to_vec(),
+            n_nodes,
+        }
+    }
+
+    fn has(&self, g: &str) -> bool {
+        self.fields.iter().any(|f| f == g)
+    }
+
+    /// Column names.
+    pub fn columns(&self) -> Vec<String> {
+        let mut c = vec!["time".to_string()];
+        if self.has("handle") {
+            c.extend(
+                [
+                    "handle_force",
+                    "handle_torque",
+                    "insertion_depth",
+                    "roll_angle",
+                    "colon_axial_force",
+                    "colon_force",
+                ]
+                .map(String::from),
+            );
+        }
+        if self.has("wrench") {
+            c.extend(
+                [
+                    "wrench_fx",
+                    "wrench_fy",
+                    "wrench_fz",
+                    "wrench_mx",
+                    "wrench_my",
+                    "wrench_mz",
+                ]
+                .map(String::from),
+            );
+        }
+        if self.has("tip") {
+            c.extend(["tip_x", "tip_y", "tip_z", "tip_dx", "tip_dy", "tip_dz"].map(String::from));
+        }
+        if self.has("energy") {
+            c.extend(
+                [
+                    "elastic_energy",
+                    "wall_energy",
+                    "kinetic_energy",
+                    "dissipated_power",
+                    "input_power",
+                ]
+                .map(String::from),
+            );
+        }
+        if self.has("solver") {
+            c.extend(["solver_iterations", "solver_status", "solver_time"].map(String::from));
+        }
+        if self.has("contacts") {
+            c.extend(["contact_count", "max_contact_force", "max_penetration"].map(String::from));
+            for i in 0..self.n_nodes {
+                c.push(format!("contact_force_{i}"));
+            }
+        }
+        if self.has("nodes") {
+            for i in 0..self.n_nodes {
+                c.extend([
+                    format!("node_{i}_x"),
+                    format!("node_{i}_y"),
+                    format!("node_{i}_z"),
+                ]);
+            }
+        }
+        c
+    }
+
+    pub fn header(&mut self) -> Result<()> {
+        let cols = self.columns();
+        writeln!(self.w, "{}", cols.join(","))?;
+        Ok(())
+    }
+
+    pub fn row(&mut self, o: &StepOutputs) -> Result<()> {
+        let mut v: Vec<f64> = vec![o.time];
+        if self.has("handle") {
+            v.extend([
+                o.handle_force,
+                o.handle_torque,
+                o.insertion_depth,
+                o.roll_angle,
+                o.colon_axial_force,
+                o.colon_force.norm(),
+            ]);
+        }
+        if self.has("wrench") {
+            v.extend(o.handle_wrench);
+        }
+        if self.has("tip") {
+            v.extend(o.tip_position.iter());
+            v.extend(o.tip_direction.iter());
+        }
+        if self.has("energy") {
+            v.extend([
+                o.elastic_energy,
+                o.wall_energy,
+                o.kinetic_energy,
+                o.dissipated_power,
+                o.input_power,
+            ]);
+        }
+        if self.has("solver") {
+            v.extend([
+                f64::from(o.solver_iterations),
+                f64::from(o.solver_status.code()),
+                o.solver_time,
+            ]);
+        }
+        if self.has("contacts") {
+            v.extend([
+                o.contact_count as f64,
+                o.max_contact_force,
+                o.max_penetration,
+            ]);
+            for i in 0..self.n_nodes {
+                v.push(o.node_contact_force.get(i).map_or(0.0, |f| f.norm()));
+            }
+        }
+        if self.has("nodes") {
+            for i in 0..self.n_nodes {
+                let p = o.nodes.get(i).copied().unwrap_or_default();
+                v.extend([p.x, p.y, p.z]);
+            }
+        }
+        let s: Vec<String> = v.iter().map(|x| format!("{x:.9e}")).collect();
+        writeln!(self.w, "{}", s.join(","))?;
+        Ok(())
+    }
+
+    pub fn flush(&mut self) -> Result<()> {
+        self.w.flush()?;
+        Ok(())
+    }
+}

@@ -1,0 +1,73 @@
+//! `ves` — command-line front end of the virtual endoscope simulator.
+//!
+//! A thin binary over the library crates: `ves run` drives the physics core
+//! (`ves-physics`) through a scenario and writes CSV.
+
+mod csv_out;
+mod run_cmd;
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "ves", version, about = "Virtual endoscope simulator")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scenario (default: the embedded VES Fig. 12 scenario) and write results as CSV.
+    Run {
+        /// Scenario TOML file; omitted = embedded default.
+        scenario: Option<PathBuf>,
+        /// Output CSV file.
+        #[arg(long, default_value = "results.csv")]
+        out: PathBuf,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Scenario utilities.
+    Scenario {
+        #[command(subcommand)]
+        action: ScenarioAction,
+    },
+}
+
+#[derive(Subcommand)]
+enum ScenarioAction {
+    /// Print the embedded default scenario (documented TOML).
+    Default,
+    /// Parse and validate a scenario file.
+    Check { file: PathBuf },
+}
+
+fn main() -> std::process::ExitCode {
+    let cli = Cli::parse();
+    let r = match cli.command {
+        Command::Run {
+            scenario,
+            out,
+            quiet,
+        } => run_cmd::run(scenario.as_deref(), &out, quiet),
+        Command::Scenario { action } => match action {
+            ScenarioAction::Default => {
+                print!("{}", ves_physics::scenario::DEFAULT_SCENARIO_TOML);
+                Ok(())
+            }
+            ScenarioAction::Check { file } => run_cmd::load_scenario(Some(&file)).map(|s| {
+                println!("{}: ok ({})", file.display(), s.name);
+            }),
+        },
+    };
+    match r {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}

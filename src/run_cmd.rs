@@ -1,0 +1,109 @@
+//! `ves run`: scenario → CSV with progress bar and summary.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use ves_physics::{Runner, Scenario};
+
+use crate::csv_out::CsvWriter;
+
+/// Loads a scenario file, or the embedded default when `path` is `None`.
+pub fn load_scenario(path: Option<&Path>) -> Result<Scenario> {
+    match path {
+        None => Ok(Scenario::default_fig12()),
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("cannot read scenario {}", p.display()))?;
+            Scenario::from_toml_str(&text).with_context(|| format!("in scenario {}", p.display()))
+        }
+    }
+}
+
+pub fn run(path: Option<&Path>, out: &Path, quiet: bool) -> Result<()> {
+    let scenario = load_scenario(path)?;
+    let mut runner = Runner::new(&scenario)?;
+    let file = File::create(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let mut csv = CsvWriter::new(
+        BufWriter::new(file),
+        &scenario.output.fields,
+        runner.sim.scope().n_nodes(),
+    );
+    csv.header()?;
+    let total = runner.total_steps();
+    let pb = if quiet || total < 2000 {
+        ProgressBar::hidden()
+    } else {
+        let pb = ProgressBar::new(total);
+        pb.set_style(
+            ProgressStyle::with_template("{bar:40} {pos}/{len} steps  t = {msg}  eta {eta}")
+                .expect("valid template"),
+        );
+        pb
+    };
+    let every = scenario.output.every as u64;
+    let wall = Instant::now();
+    csv.row(runner.sim.outputs())?;
+    while !runner.done() {
+        let next = runner.summary().steps + 1;
+        runner
+            .step()
+            .with_context(|| format!("step {next} failed"))?;
+        let steps = runner.summary().steps;
+        let out = runner.sim.outputs();
+        if steps % every == 0 || runner.done() {
+            csv.row(out)?;
+        }
+        if steps % 100 == 0 {
+            pb.set_position(steps);
+            pb.set_message(format!("{:.2} s", out.time));
+        }
+    }
+    pb.finish_and_clear();
+    csv.flush()?;
+    let elapsed = wall.elapsed().as_secs_f64();
+    let s = runner.summary();
+    let mut o = std::io::stdout().lock();
+    writeln!(
+        o,
+        "scenario      {}",
+        if scenario.name.is_empty() {
+            "(unnamed)"
+        } else {
+            &scenario.name
+        }
+    )?;
+    writeln!(
+        o,
+        "steps         {} x {} s = {:.3} s simulated",
+        s.steps, scenario.internal_step, s.sim_time
+    )?;
+    writeln!(
+        o,
+        "handle force  peak {:.4} N, mean {:.4} N",
+        s.peak_handle_force, s.mean_handle_force
+    )?;
+    writeln!(o, "handle torque peak {:.4} N.m", s.peak_handle_torque)?;
+    writeln!(o, "final depth   {:.4} m", s.final_depth)?;
+    writeln!(
+        o,
+        "final tip     ({:.4}, {:.4}, {:.4}) m",
+        s.final_tip[0], s.final_tip[1], s.final_tip[2]
+    )?;
+    writeln!(
+        o,
+        "solver        {:.1} iterations/step, {} almost-solved, {} halved retries",
+        s.mean_iterations, s.almost_solved, s.retries
+    )?;
+    writeln!(
+        o,
+        "wall time     {:.3} s, real-time factor {:.2}",
+        elapsed,
+        s.sim_time / elapsed.max(1e-9)
+    )?;
+    writeln!(o, "results       {}", out.display())?;
+    Ok(())
+}
