@@ -232,6 +232,8 @@ struct SlotGeom {
     s: f64,
     inside: bool,
     live: bool,
+    /// Tangential regularization R_t of the last assembly (physical units).
+    rt: f64,
 }
 
 /// Fixed structure of the conic program.
@@ -264,6 +266,8 @@ pub struct Simulation {
     st: Structure,
     solver: Option<DefaultSolver<f64>>,
     // scratch (allocated once)
+    /// H = M + hD + h²K in physical units (P's velocity block before scaling).
+    h_nz: Vec<f64>,
     p_nz: Vec<f64>,
     a_nz: Vec<f64>,
     q: Vec<f64>,
@@ -297,6 +301,7 @@ impl std::fmt::Debug for Simulation {
 }
 
 const CAP_ACTIVE_MARGIN: f64 = 1.0;
+const MAX_NORMAL_REFINEMENTS: usize = 3;
 const FAR_GAP: f64 = 1.0;
 
 impl Simulation {
@@ -315,25 +320,35 @@ impl Simulation {
             DriveMode::Force => 2,
         };
 
-        // Initial configuration: the scope laid along the tube centreline, the tip at
-        // depth `initial_depth`.
+        // Initial configuration: the scope laid along the tube centreline, the tip at depth
+        // `initial_depth`: node positions on the centreline with chords equal to the rest
+        // lengths (each found by bisection on the arc length beyond the previous node).
         let d0 = scenario.drive.initial_depth;
         let mut x = Vec::with_capacity(n_nodes);
-        let mut s_node = d0 - len;
         let mut proj_segment = Vec::with_capacity(n_nodes);
-        for i in 0..n_nodes {
-            if i > 0 {
-                s_node += model.rest_len[i - 1];
-            }
-            let (p, _) = tube.point_at(s_node);
-            x.push(p);
-            proj_segment.push(tube.segment_at(s_node));
-        }
-        // Fix the initial edge lengths to the rest lengths along the (possibly curved)
-        // centreline by re-spacing along chords: walk node by node keeping |e| = ℓ.
+        let mut s_prev = d0 - len;
+        x.push(tube.point_at(s_prev).0);
+        proj_segment.push(tube.segment_at(s_prev));
         for i in 1..n_nodes {
-            let dir = (x[i] - x[i - 1]).normalize();
-            x[i] = x[i - 1] + dir * model.rest_len[i - 1];
+            let l = model.rest_len[i - 1];
+            let prev = x[i - 1];
+            let (mut lo, mut hi) = (s_prev, s_prev + l);
+            // The chord is at most the arc: extend `hi` until the chord reaches `l`
+            // (beyond the cap the centreline continues straight, so this terminates).
+            while (tube.point_at(hi).0 - prev).norm() < l {
+                hi += l;
+            }
+            for _ in 0..100 {
+                let mid = 0.5 * (lo + hi);
+                if (tube.point_at(mid).0 - prev).norm() < l {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            s_prev = 0.5 * (lo + hi);
+            x.push(tube.point_at(s_prev).0);
+            proj_segment.push(tube.segment_at(s_prev));
         }
         let state = State {
             time: 0.0,
@@ -348,6 +363,7 @@ impl Simulation {
         let st = Self::structure(n, n_slots, n_eq);
         let mut sim = Simulation {
             scenario: scenario.clone(),
+            h_nz: vec![0.0; st.p_pat.nnz()],
             p_nz: vec![0.0; st.p_pat.nnz()],
             a_nz: vec![0.0; st.a_pat.nnz()],
             q: vec![0.0; n_v + 3 * n_slots],
@@ -848,7 +864,7 @@ impl Simulation {
         let dynamic = sc.mode == ModelMode::Dynamic;
         let (hk, hd) = (h * h, h);
         self.f.iter_mut().for_each(|v| *v = 0.0);
-        self.p_nz.iter_mut().for_each(|v| *v = 0.0);
+        self.h_nz.iter_mut().for_each(|v| *v = 0.0);
         let add_f = |f: &mut [f64], i: usize, v: &V3| {
             f[xdof(i)] += v.x;
             f[xdof(i) + 1] += v.y;
@@ -873,7 +889,7 @@ impl Simulation {
                     kloc[a * 6 + bb] = sgn * bmat[(a % 3, bb % 3)];
                 }
             }
-            crate::sparse::scatter_upper(&mut self.p_nz, &self.st.axial_idx[j], &kloc[..36], 1.0);
+            crate::sparse::scatter_upper(&mut self.h_nz, &self.st.axial_idx[j], &kloc[..36], 1.0);
         }
         // Bending joints (Gauss–Newton stiffness k JᵀJ, damping c JᵀJ).
         let axis = self.tube.axis;
@@ -913,7 +929,7 @@ impl Simulation {
                     }
                 }
             }
-            crate::sparse::scatter_upper(&mut self.p_nz, &self.st.bend_idx[i], &kloc[..d * d], 1.0);
+            crate::sparse::scatter_upper(&mut self.h_nz, &self.st.bend_idx[i], &kloc[..d * d], 1.0);
         }
         // Twist joints.
         for i in 1..n {
@@ -923,7 +939,7 @@ impl Simulation {
             self.f[tdof(i)] -= tau;
             let w = hk * k + hd * m.twist_c[i];
             let kl = [w, -w, -w, w];
-            crate::sparse::scatter_upper(&mut self.p_nz, &self.st.twist_idx[i], &kl, 1.0);
+            crate::sparse::scatter_upper(&mut self.h_nz, &self.st.twist_idx[i], &kl, 1.0);
         }
         // Diagonal terms: drag, mass, roll drag, root joint damping.
         let g = V3::new(sc.gravity[0], sc.gravity[1], sc.gravity[2]);
@@ -931,7 +947,7 @@ impl Simulation {
             let c = sc.scope.drag * m.node_len[i];
             let mass = if dynamic { m.node_mass[i] } else { 0.0 };
             for c3 in 0..3 {
-                self.p_nz[self.st.diag_idx[xdof(i) + c3]] += hd * c + mass;
+                self.h_nz[self.st.diag_idx[xdof(i) + c3]] += hd * c + mass;
             }
             add_f(&mut self.f, i, &(g * m.node_mass[i]));
             add_f(&mut self.f, i, &self.ext_force[i]);
@@ -939,9 +955,9 @@ impl Simulation {
         for j in 0..n {
             let c = sc.scope.roll_drag * m.rest_len[j];
             let inertia = if dynamic { m.seg_inertia[j] } else { 0.0 };
-            self.p_nz[self.st.diag_idx[tdof(j)]] += hd * c + inertia;
+            self.h_nz[self.st.diag_idx[tdof(j)]] += hd * c + inertia;
         }
-        self.p_nz[self.st.diag_idx[tdof(0)]] += hd * sc.scope.roll_damping;
+        self.h_nz[self.st.diag_idx[tdof(0)]] += hd * sc.scope.roll_damping;
         // Thrust damping along the axis at the root (a aᵀ).
         let aat = axis * axis.transpose();
         let idx0 = &self.st.axial_idx[0];
@@ -949,7 +965,7 @@ impl Simulation {
             for c in 0..3 {
                 let id = idx0[r * 6 + c];
                 if id != usize::MAX {
-                    self.p_nz[id] += hd * sc.scope.thrust_damping * aat[(r, c)];
+                    self.h_nz[id] += hd * sc.scope.thrust_damping * aat[(r, c)];
                 }
             }
         }
@@ -1024,11 +1040,20 @@ impl Simulation {
         self.contact_geometry();
         self.assemble_elastic(h, inputs);
         self.vhat_shift.iter_mut().for_each(|v| *v = 0.0);
-        for pass in 0..=passes {
+        let mut refinements = 0;
+        let mut pass = 0;
+        while pass <= passes {
             let shift = std::mem::take(&mut self.vhat_shift);
             self.assemble_contacts(h, inputs, &shift);
             self.vhat_shift = shift;
             self.solve()?;
+            // Contact normals are linearized at the start of the step. A node near the
+            // centreline has an ill-defined normal; if the step carries it through the wall
+            // in another direction, re-pose the contact along the end-of-step direction.
+            if refinements < MAX_NORMAL_REFINEMENTS && self.refine_normals(h) {
+                refinements += 1;
+                continue;
+            }
             if pass < passes {
                 // Acary–Cadoux: shift v̂_n by μ‖u_t‖ of sliding contacts and re-solve.
                 for sl in 0..self.st.n_slots {
@@ -1037,8 +1062,62 @@ impl Simulation {
                     self.vhat_shift[sl] = mu * (ut1 * ut1 + ut2 * ut2).sqrt();
                 }
             }
+            pass += 1;
         }
         Ok(())
+    }
+
+    /// Re-poses wall contacts whose end-of-step position penetrates the wall deeper than the
+    /// linearized gap predicted (by more than 10% of the clearance and 10 µm): the normal is
+    /// replaced by the direction of the predicted position. Returns whether any changed.
+    fn refine_normals(&mut self, h: f64) -> bool {
+        let r = self.model.radius;
+        let n_nodes = self.model.n_nodes();
+        let mut changed = false;
+        for sl in 0..n_nodes {
+            let g = self.slot_geom[sl];
+            let i = g.node;
+            let vi = V3::new(
+                self.state.v[xdof(i)],
+                self.state.v[xdof(i) + 1],
+                self.state.v[xdof(i) + 2],
+            );
+            let x0 = self.state.x[i];
+            let x1 = x0 + vi * h;
+            let p1 = self.tube.project_from(&x1, self.state.proj_segment[i]);
+            let d1 = x1 - p1.foot;
+            let dist1 = d1.norm();
+            let clearance = self.tube.radius(p1.s) - r;
+            let true_gap = clearance - dist1;
+            let lin_gap = g.gap + h * (-g.n.dot(&vi));
+            if true_gap < 0.0 && true_gap < lin_gap - (0.1 * clearance).max(1e-5) && dist1 > 1e-12 {
+                let n_new = d1 / dist1;
+                if n_new.dot(&g.n) > 0.9999 {
+                    continue;
+                }
+                let p0 = self.tube.project_from(&x0, self.state.proj_segment[i]);
+                let geo = &mut self.slot_geom[sl];
+                geo.n = n_new;
+                geo.t1 = perpendicular(&n_new, &p0.tangent);
+                geo.t2 = n_new.cross(&geo.t1);
+                geo.gap = (self.tube.radius(p0.s) - r) - n_new.dot(&(x0 - p0.foot));
+                let a = if i == 0 {
+                    self.tangents[0]
+                } else if i == n_nodes - 1 {
+                    self.tangents[i - 1]
+                } else {
+                    (self.tangents[i - 1] + self.tangents[i]).normalize()
+                };
+                let axn = a.cross(&n_new) * (0.5 * r);
+                geo.roll = [
+                    [axn.dot(&geo.t1), axn.dot(&geo.t1)],
+                    [axn.dot(&geo.t2), axn.dot(&geo.t2)],
+                ];
+                geo.live = true;
+                changed = true;
+            }
+        }
+        changed
     }
 
     /// Takes a step of `h` with `inputs` and returns its outputs, then restores the state,
@@ -1206,7 +1285,9 @@ impl Simulation {
                 self.q[tdof(j)] -= m.seg_inertia[j] * self.state.v[tdof(j)];
             }
         }
-        // Velocity scaling from diag(H) (the P diagonal, before adding R).
+        // Start from the physical H; the R block and the scaling are applied below.
+        self.p_nz.copy_from_slice(&self.h_nz);
+        // Velocity scaling from diag(H).
         for k in 0..n_v {
             let d = self.p_nz[self.st.diag_idx[k]];
             self.sigma[k] = 1.0 / d.max(1e-300).sqrt();
@@ -1241,6 +1322,7 @@ impl Simulation {
             // Floor R_n near the rigid limit relative to the Delassus estimate.
             let rn = rn_phys.max(1e-8 * w_n);
             let rt = sigma_reg * w_t;
+            self.slot_geom[sl].rt = rt;
             let sg = 1.0 / rn.sqrt();
             let gbase = n_v + 3 * sl;
             self.sigma[gbase] = sg;
@@ -1451,7 +1533,10 @@ impl Simulation {
             let gt = (gt1 * gt1 + gt2 * gt2).sqrt();
             let active = gn > 1e-7 * h;
             let on_cone = active && g.mu > 0.0 && gt >= g.mu * gn * (1.0 - 1e-3);
-            let slip_speed = (ut1 * ut1 + ut2 * ut2).sqrt();
+            // True slip: the tangential velocity beyond the regularized creep R_t γ_t (zero
+            // for a sticking contact, whose cone slack vanishes).
+            let (st1, st2) = (ut1 + g.rt * gt1, ut2 + g.rt * gt2);
+            let slip_speed = (st1 * st1 + st2 * st2).sqrt();
             // Friction state for the next step (static → kinetic on breakaway, back on stop).
             let was = self.state.sliding[sl];
             self.state.sliding[sl] = if !active {
