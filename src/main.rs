@@ -5,6 +5,7 @@
 
 mod csv_out;
 mod run_cmd;
+mod validate_cmd;
 
 use std::path::PathBuf;
 
@@ -30,6 +31,15 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Run the validation suite and write `report.md` with plots (non-zero exit on failure).
+    Validate {
+        /// Run only this case (exact name, or cases whose name contains it).
+        #[arg(long)]
+        case: Option<String>,
+        /// Output directory.
+        #[arg(long, default_value = "target/validation")]
+        out: PathBuf,
+    },
     /// Scenario utilities.
     Scenario {
         #[command(subcommand)]
@@ -53,6 +63,7 @@ fn main() -> std::process::ExitCode {
             out,
             quiet,
         } => run_cmd::run(scenario.as_deref(), &out, quiet),
+        Command::Validate { case, out } => validate_cmd::run(case.as_deref(), &out),
         Command::Scenario { action } => match action {
             ScenarioAction::Default => {
                 print!("{}", ves_physics::scenario::DEFAULT_SCENARIO_TOML);

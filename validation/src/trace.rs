@@ -1,0 +1,163 @@
+//! Recording a scenario run as a time series of frames (scalars, node positions, per-node
+//! contact forces) plus the static colon geometry, for plots, goldens and VTK export.
+
+use anyhow::{Context, Result};
+use serde::{Deserialize, Serialize};
+use ves_physics::{Runner, Scenario, Simulation, SolverStats, StepOutputs};
+
+/// One recorded instant.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Frame {
+    /// Time [s].
+    pub t: f64,
+    /// Axial handle force [N] (positive = pushing in).
+    pub handle_force: f64,
+    /// Reactive force of the colon resisting insertion [N] (the paper's Fig. 12(c)).
+    pub colon_axial_force: f64,
+    /// Resultant colon force on the scope [N].
+    pub colon_force: [f64; 3],
+    /// Insertion depth [m].
+    pub depth: f64,
+    /// Tip position [m].
+    pub tip: [f64; 3],
+    /// Tip direction (unit).
+    pub tip_dir: [f64; 3],
+    /// Node positions [m], handle to tip.
+    pub nodes: Vec<[f64; 3]>,
+    /// Total contact force per node [N].
+    pub node_force: Vec<[f64; 3]>,
+    /// Loaded contacts inside the body.
+    pub contact_count: usize,
+    /// Largest wall penetration [m].
+    pub max_penetration: f64,
+}
+
+fn a3(v: &nalgebra::Vector3<f64>) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+impl Frame {
+    /// Snapshot of a step's outputs.
+    #[must_use]
+    pub fn from_outputs(o: &StepOutputs) -> Frame {
+        Frame {
+            t: o.time,
+            handle_force: o.handle_force,
+            colon_axial_force: o.colon_axial_force,
+            colon_force: a3(&o.colon_force),
+            depth: o.insertion_depth,
+            tip: a3(&o.tip_position),
+            tip_dir: a3(&o.tip_direction),
+            nodes: o.nodes.iter().map(a3).collect(),
+            node_force: o.node_contact_force.iter().map(a3).collect(),
+            contact_count: o.contact_count,
+            max_penetration: o.max_penetration,
+        }
+    }
+}
+
+/// The colon (and guide) geometry: centreline vertices, arc length and tube radius.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TubeGeometry {
+    /// Centreline vertices [m] (guide first, s < 0; the colon from s = 0).
+    pub points: Vec<[f64; 3]>,
+    /// Arc length of each vertex [m].
+    pub s: Vec<f64>,
+    /// Tube radius at each vertex [m].
+    pub radius: Vec<f64>,
+    /// Insertion axis (unit).
+    pub axis: [f64; 3],
+    /// Whether the far end is capped.
+    pub capped: bool,
+}
+
+impl TubeGeometry {
+    /// Geometry of a simulation's tube.
+    #[must_use]
+    pub fn of(sim: &Simulation) -> TubeGeometry {
+        let tube = sim.tube();
+        let s = tube.arc_lengths().to_vec();
+        TubeGeometry {
+            points: tube.points().iter().map(a3).collect(),
+            radius: s.iter().map(|&si| tube.radius(si)).collect(),
+            s,
+            axis: a3(&tube.axis),
+            capped: tube.capped(),
+        }
+    }
+
+    /// Indices of the colon part (s ≥ 0).
+    pub fn colon_indices(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.s.len()).filter(|&k| self.s[k] >= 0.0)
+    }
+
+    /// Length of the colon centreline [m].
+    #[must_use]
+    pub fn colon_length(&self) -> f64 {
+        *self.s.last().unwrap_or(&0.0)
+    }
+}
+
+/// A recorded run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Trace {
+    /// Scenario name.
+    pub name: String,
+    /// Frames at the sampling interval (first = initial state, last = end of the run).
+    pub frames: Vec<Frame>,
+    /// Colon geometry.
+    pub tube: TubeGeometry,
+    /// Scope outer radius [m].
+    pub scope_radius: f64,
+    /// Internal steps taken.
+    pub steps: u64,
+    /// Solver counters.
+    #[serde(skip)]
+    pub stats: SolverStats,
+    /// Wall-clock time of the run [s].
+    pub wall_seconds: f64,
+}
+
+/// Runs `scenario` to its end, recording a frame every `sample_dt` seconds (rounded to a
+/// whole number of internal steps) and at the end.
+pub fn run_scenario(scenario: &Scenario, sample_dt: f64) -> Result<Trace> {
+    let t0 = std::time::Instant::now();
+    let mut runner = Runner::new(scenario).context("building the simulation")?;
+    let every = (sample_dt / scenario.internal_step).round().max(1.0) as u64;
+    let tube = TubeGeometry::of(&runner.sim);
+    let mut frames = vec![Frame::from_outputs(runner.sim.outputs())];
+    while !runner.done() {
+        let k = runner.summary().steps + 1;
+        runner
+            .step()
+            .with_context(|| format!("{}: step {k} failed", scenario.name))?;
+        if k % every == 0 || runner.done() {
+            frames.push(Frame::from_outputs(runner.sim.outputs()));
+        }
+    }
+    Ok(Trace {
+        name: scenario.name.clone(),
+        frames,
+        tube,
+        scope_radius: scenario.scope.radius,
+        steps: runner.summary().steps,
+        stats: runner.sim.stats(),
+        wall_seconds: t0.elapsed().as_secs_f64(),
+    })
+}
+
+impl Trace {
+    /// (t, f(frame)) pairs.
+    pub fn series(&self, f: impl Fn(&Frame) -> f64) -> Vec<(f64, f64)> {
+        self.frames.iter().map(|fr| (fr.t, f(fr))).collect()
+    }
+
+    /// The frame nearest to time `t`.
+    #[must_use]
+    pub fn frame_at(&self, t: f64) -> &Frame {
+        self.frames
+            .iter()
+            .min_by(|a, b| (a.t - t).abs().total_cmp(&(b.t - t).abs()))
+            .expect("a trace has frames")
+    }
+}
