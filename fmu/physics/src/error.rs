@@ -38,6 +38,10 @@ pub enum StepError {
         status: String,
         min_step: f64,
     },
+    /// Internal: a step gained energy and must be redone in halves (never returned by
+    /// [`crate::Simulation::step`]).
+    #[error("step at t = {time} s gained {gain} J")]
+    EnergyGain { time: f64, gain: f64 },
     /// An input (drive value, external load) is NaN or infinite.
     #[error("input `{name}` is not finite: {value}")]
     NonFiniteInput { name: &'static str, value: f64 },

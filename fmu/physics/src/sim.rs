@@ -52,7 +52,7 @@ impl DriveInputs {
 }
 
 /// The dynamic state of the scope; plain data, cloneable and serializable (FMU state).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct State {
     /// Time [s].
     pub time: f64,
@@ -70,13 +70,31 @@ pub struct State {
     pub steps: u64,
 }
 
+impl State {
+    /// Copies `other` into `self` reusing the allocations (no heap traffic once warm).
+    pub fn copy_from(&mut self, other: &State) {
+        self.time = other.time;
+        self.x.clone_from(&other.x);
+        self.theta.clone_from(&other.theta);
+        self.v.clone_from(&other.v);
+        self.proj_segment.clone_from(&other.proj_segment);
+        self.sliding.clone_from(&other.sliding);
+        self.steps = other.steps;
+    }
+}
+
 /// Per-contact-slot output.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct ContactOutput {
     /// Scope node the slot acts on.
     pub node: usize,
-    /// Normal force on the scope [N] (world frame).
+    /// Normal force on the scope [N] (world frame), = −n · `normal_force`.
     pub normal: V3,
+    /// Signed normal force magnitude γ_n/h [N]; ≥ 0 (the wall only pushes).
+    pub normal_force: f64,
+    /// Outward contact normal n (from the centreline towards the wall, or along the tube
+    /// into the cap).
+    pub direction: V3,
     /// Friction force on the scope [N] (world frame).
     pub friction: V3,
     /// Signed gap at the end of the step [m] (negative = penetration).
@@ -203,6 +221,8 @@ pub struct SolverStats {
     pub almost_solved: u64,
     pub failures: u64,
     pub halved_retries: u64,
+    /// Steps redone as halves because the linearized step gained energy.
+    pub energy_retries: u64,
 }
 
 // ---- index helpers -------------------------------------------------------------------
@@ -286,6 +306,8 @@ pub struct Simulation {
     ext_force: Vec<V3>,
     drive: DriveInputs,
     vhat_shift: Vec<f64>,
+    step_backup: State,
+    guard_backup: State,
     pending_sliding: Vec<bool>,
     iters_this_step: u32,
     solve_time_this_step: f64,
@@ -302,6 +324,8 @@ impl std::fmt::Debug for Simulation {
 
 const CAP_ACTIVE_MARGIN: f64 = 1.0;
 const MAX_NORMAL_REFINEMENTS: usize = 3;
+/// Step halvings (solver failure or energy guard) before giving up / accepting.
+const MAX_HALVINGS: u32 = 3;
 const FAR_GAP: f64 = 1.0;
 
 impl Simulation {
@@ -387,6 +411,8 @@ impl Simulation {
             st,
             solver: None,
             vhat_shift: vec![0.0; n_slots],
+            step_backup: State::default(),
+            guard_backup: State::default(),
             pending_sliding: Vec::new(),
             iters_this_step: 0,
             solve_time_this_step: 0.0,
@@ -665,22 +691,21 @@ impl Simulation {
                 value: h,
             });
         }
-        let saved = self.state.clone();
+        let mut saved = std::mem::take(&mut self.step_backup);
+        saved.copy_from(&self.state);
         let t0 = self.state.time;
         let d0 = self.drive;
         self.iters_this_step = 0;
         self.solve_time_this_step = 0.0;
-        match self.step_adaptive(h, &d0, inputs, t0, 2) {
-            Ok(()) => {
-                self.drive = *inputs;
-                Ok(&self.outputs)
-            }
-            Err(e) => {
-                self.state = saved;
-                self.compute_outputs_static();
-                Err(e)
-            }
+        let r = self.step_adaptive(h, &d0, inputs, t0, MAX_HALVINGS);
+        if r.is_err() {
+            self.state.copy_from(&saved);
+            self.compute_outputs_static();
         }
+        self.step_backup = saved;
+        r?;
+        self.drive = *inputs;
+        Ok(&self.outputs)
     }
 
     fn step_adaptive(
@@ -691,8 +716,16 @@ impl Simulation {
         t_start: f64,
         depth: u32,
     ) -> Result<(), StepError> {
-        match self.step_once(h, to) {
+        match self.step_once(h, to, depth > 0) {
             Ok(()) => Ok(()),
+            Err(StepError::EnergyGain { .. }) => {
+                // Energy guard: the linearized step gained energy; redo it as two halves.
+                self.stats.energy_retries += 1;
+                let half = h / 2.0;
+                let mid = lerp_inputs(from, to, 0.5);
+                self.step_adaptive(half, from, &mid, t_start, depth - 1)?;
+                self.step_adaptive(half, &mid, to, t_start + half, depth - 1)
+            }
             Err(StepError::SolverFailed { status, .. }) if depth > 0 => {
                 self.stats.halved_retries += 1;
                 let half = h / 2.0;
@@ -1026,10 +1059,85 @@ impl Simulation {
         el + wall + grav + ext
     }
 
-    fn step_once(&mut self, h: f64, inputs: &DriveInputs) -> Result<(), StepError> {
-        self.solve_velocity(h, inputs)?;
+    /// One step of `h`. With `guard`, a step whose total energy rises by more than the
+    /// work done by the hand (beyond round-off) is undone and reported as
+    /// [`StepError::EnergyGain`], so that the caller retries it as two halves. The
+    /// linearization of the contact geometry and of the bending stiffness is exact only to
+    /// first order in the step; this guard makes every accepted step dissipative.
+    fn step_once(&mut self, h: f64, inputs: &DriveInputs, guard: bool) -> Result<(), StepError> {
+        let e0 = if guard {
+            self.total_energy(inputs)
+        } else {
+            0.0
+        };
+        let mut before = std::mem::take(&mut self.guard_backup);
+        if guard {
+            before.copy_from(&self.state);
+        }
+        let r = self.solve_velocity(h, inputs);
+        if let Err(e) = r {
+            self.guard_backup = before;
+            return Err(e);
+        }
         self.finish_step(h, inputs, true);
+        if guard {
+            let e1 = self.total_energy(inputs);
+            let axis = self.tube.axis;
+            let w = &self.outputs.handle_wrench;
+            let f_hand = V3::new(w[0], w[1], w[2]);
+            let (thrust_mode, applied_f, applied_t) = match self.scenario.drive.mode {
+                DriveMode::Force => (true, inputs.thrust_force, inputs.twist_torque),
+                DriveMode::Motion => (false, 0.0, 0.0),
+            };
+            // Work of the hand over the step (in force mode the thrust/twist work is part of
+            // the total energy as a load potential, only the lateral pin remains).
+            let dx0 = self.state.x[0] - before.x[0];
+            let dth0 = self.state.theta[0] - before.theta[0];
+            let mut work = f_hand.dot(&dx0) + self.outputs.handle_torque * dth0;
+            if thrust_mode {
+                work -= applied_f * axis.dot(&dx0) + applied_t * dth0;
+            }
+            let tol = 1e-7 * (e0.abs() + work.abs()) + 1e-12;
+            if e1 - e0 > work + tol {
+                self.state.copy_from(&before);
+                self.guard_backup = before;
+                return Err(StepError::EnergyGain {
+                    time: self.state.time,
+                    gain: e1 - e0 - work,
+                });
+            }
+        }
+        self.guard_backup = before;
         Ok(())
+    }
+
+    /// Total mechanical energy for the guard: elastic + wall + gravity + kinetic, minus the
+    /// work potential of the constant loads (external forces, and thrust/twist in force
+    /// mode).
+    fn total_energy(&mut self, inputs: &DriveInputs) -> f64 {
+        self.chain_geometry(inputs);
+        self.contact_geometry();
+        let (el, wall, grav) = self.energies();
+        let mut e = el + wall + grav;
+        for i in 0..self.state.x.len() {
+            e -= self.ext_force[i].dot(&self.state.x[i]);
+        }
+        if self.scenario.drive.mode == DriveMode::Force {
+            e -= inputs.thrust_force * self.tube.axis.dot(&self.state.x[0])
+                + inputs.twist_torque * self.state.theta[0];
+        }
+        if self.scenario.mode == ModelMode::Dynamic {
+            let m = &self.model;
+            for i in 0..m.n_nodes() {
+                for c in 0..3 {
+                    e += 0.5 * m.node_mass[i] * self.state.v[xdof(i) + c].powi(2);
+                }
+            }
+            for j in 0..m.n_seg {
+                e += 0.5 * m.seg_inertia[j] * self.state.v[tdof(j)].powi(2);
+            }
+        }
+        e
     }
 
     /// Solves the conic program of a step of size `h` at the current state, leaving the
@@ -1488,16 +1596,17 @@ impl Simulation {
         Ok(())
     }
 
-    /// Impulse of slot `sl` (γ_n, γ_t1, γ_t2) from the last solve, physical units.
+    /// Impulse of slot `sl` (γ_n, γ_t1, γ_t2) from the last solve, physical units, taken
+    /// from the cone dual: γ = S y with y = E ỹ the unscaled dual. Clarabel's iterates stay
+    /// in the interior of the cone, so ‖γ_t‖ ≤ μ γ_n and γ_n ≥ 0 hold exactly (the primal γ
+    /// satisfies γ = S y only up to the solver tolerance).
     fn slot_impulse(&self, sl: usize) -> (f64, f64, f64) {
         let s = self.solver.as_ref().expect("solved");
-        let base = self.st.n_v + 3 * sl;
-        let x = &s.solution.x;
-        (
-            self.sigma[base] * x[base],
-            self.sigma[base + 1] * x[base + 1],
-            self.sigma[base + 2] * x[base + 2],
-        )
+        let z = &s.solution.z;
+        let row = self.st.n_eq + 3 * sl;
+        let e = self.sigma[self.st.n_v + 3 * sl];
+        let mu = self.slot_geom[sl].mu;
+        (e * z[row], mu * e * z[row + 1], mu * e * z[row + 2])
     }
 
     fn finish_step(&mut self, h: f64, inputs: &DriveInputs, integrate: bool) {
@@ -1554,6 +1663,8 @@ impl Simulation {
             contacts[sl] = ContactOutput {
                 node: i,
                 normal: fn_vec,
+                normal_force: gn / h,
+                direction: g.n,
                 friction: ft_vec,
                 gap: gap_end,
                 active,
