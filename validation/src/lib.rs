@@ -35,6 +35,7 @@ pub mod geom;
 pub mod golden;
 pub mod plot;
 pub mod report;
+pub mod scene;
 pub mod trace;
 pub mod vtk;
 

@@ -91,6 +91,27 @@ impl TubeGeometry {
         (0..self.s.len()).filter(|&k| self.s[k] >= 0.0)
     }
 
+    /// Centreline point and tube radius at arc length `s` (linear between vertices, clamped).
+    #[must_use]
+    pub fn at(&self, s: f64) -> ([f64; 3], f64) {
+        let n = self.s.len();
+        if n == 0 {
+            return ([0.0; 3], 0.0);
+        }
+        let k = self.s.partition_point(|&x| x <= s).clamp(1, n.max(2) - 1);
+        let (s0, s1) = (self.s[k - 1], self.s[k]);
+        let w = if s1 > s0 { ((s - s0) / (s1 - s0)).clamp(0.0, 1.0) } else { 0.0 };
+        let (a, b) = (self.points[k - 1], self.points[k]);
+        (
+            [
+                a[0] + w * (b[0] - a[0]),
+                a[1] + w * (b[1] - a[1]),
+                a[2] + w * (b[2] - a[2]),
+            ],
+            self.radius[k - 1] + w * (self.radius[k] - self.radius[k - 1]),
+        )
+    }
+
     /// Length of the colon centreline [m].
     #[must_use]
     pub fn colon_length(&self) -> f64 {

@@ -1,6 +1,7 @@
 //! The case catalogue.
 
 pub mod fig12;
+pub mod fig12_picture;
 
 use crate::case::CaseSpec;
 
@@ -18,5 +19,16 @@ pub fn catalogue() -> Vec<CaseSpec> {
         fast: true,
         cost: 30,
         run: fig12::run,
+    },
+    CaseSpec {
+        name: "fig12_picture",
+        title: "VES Fig. 12(a): scope, colon circles and reactive-force vectors",
+        reference: "Ikuta et al., VES paper Fig. 12(a): \"The thick line represents the endoscope and the \
+            successive circles depict shape of the colon. The straight thin lines spreading from each joint \
+            are the reactive force vectors.\" Rendered from the same run as `fig12`.",
+        scenario: Some("fmu/physics/scenarios/default.toml (embedded default)"),
+        fast: true,
+        cost: 29,
+        run: fig12_picture::run,
     }]
 }
