@@ -2,6 +2,7 @@
 
 pub mod fig12;
 pub mod fig12_picture;
+pub mod fig8;
 
 use crate::case::CaseSpec;
 
@@ -30,5 +31,17 @@ pub fn catalogue() -> Vec<CaseSpec> {
         fast: true,
         cost: 29,
         run: fig12_picture::run,
+    },
+    CaseSpec {
+        name: "fig8",
+        title: "VES Fig. 8: free mode and elastic mode of the VES-II servo (simulated rig)",
+        reference: "Ikuta et al., VES paper §4.2 and Fig. 8(a)(b): free mode — reactive force almost zero; elastic \
+            mode — force rises linearly with deformation for three virtual spring stiffnesses, diverges from the \
+            theoretical line when the rollers slip, and the endoscope returns to where contact began. Curves from \
+            the device bridge's closed loop (`ves_device_bridge::fig8`).",
+        scenario: Some("device-bridge RigConfig::default() (device-bridge/rig.toml); slip: rollers.preload_n = 4.5"),
+        fast: true,
+        cost: 10,
+        run: fig8::run,
     }]
 }
