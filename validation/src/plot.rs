@@ -108,6 +108,8 @@ pub struct Panel {
     pub vlines: Vec<(f64, String)>,
     /// Horizontal marker lines (y, label).
     pub hlines: Vec<(f64, String)>,
+    /// Put the legend in the upper-left corner (default upper right).
+    pub legend_left: bool,
 }
 
 impl Panel {
@@ -282,7 +284,11 @@ where
                     .background_style(WHITE.mix(0.85))
                     .border_style(RGBColor(180, 180, 180))
                     .label_font(("sans-serif", 12))
-                    .position(SeriesLabelPosition::UpperRight)
+                    .position(if p.legend_left {
+                        SeriesLabelPosition::UpperLeft
+                    } else {
+                        SeriesLabelPosition::UpperRight
+                    })
                     .draw()
                     .map_err(e)?;
             }

@@ -107,7 +107,7 @@ pub const LABEL_BOTTOM: u32 = 35;
 /// Caption and margins (vertical).
 pub const CAPTION: u32 = 45;
 
-/// Draws one frame of the scene into `area`.
+/// Draws one frame of the scene into `area`, with extra `paths` (e.g. the tip path).
 pub fn draw_scene<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     tr: &Trace,
@@ -115,6 +115,7 @@ pub fn draw_scene<DB: DrawingBackend>(
     p: Projection,
     style: &SceneStyle,
     title: &str,
+    paths: &[(&[[f64; 3]], RGBColor)],
 ) -> Result<()>
 where
     DB::ErrorType: 'static,
@@ -187,6 +188,11 @@ where
             RGBColor(170, 170, 170).stroke_width(1),
         ))
         .map_err(perr)?;
+    for (path, col) in paths {
+        chart
+            .draw_series(LineSeries::new(path.iter().map(|n| (n[a], n[b])), col.stroke_width(2)))
+            .map_err(perr)?;
+    }
     // Scope: thick line through the nodes.
     let scope_col = RGBColor(30, 30, 30);
     chart

@@ -42,11 +42,11 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutput> {
         let (top, bottom) = root.split_vertically(ch);
         for (k, area) in top.split_evenly((1, n as usize)).iter().enumerate() {
             let f = tr.frame_at(INSTANTS[k]);
-            draw_scene(area, &tr, f, Projection::Xy, &xy, &format!("x–y, t = {:.0} s", f.t))?;
+            draw_scene(area, &tr, f, Projection::Xy, &xy, &format!("x–y, t = {:.0} s", f.t), &[])?;
         }
         for (k, area) in bottom.split_evenly((1, n as usize)).iter().enumerate() {
             let f = tr.frame_at(INSTANTS[k]);
-            draw_scene(area, &tr, f, Projection::Xz, &xz, &format!("x–z, t = {:.0} s", f.t))?;
+            draw_scene(area, &tr, f, Projection::Xz, &xz, &format!("x–z, t = {:.0} s", f.t), &[])?;
         }
         root.present().map_err(perr)?;
     }
@@ -86,6 +86,7 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutput> {
                     "VES Fig. 12(a)  t = {:4.1} s   reactive force {:.3} N",
                     f.t, f.colon_axial_force
                 ),
+                &[],
             )?;
             root.present().map_err(perr)?;
         }

@@ -3,6 +3,7 @@
 pub mod fig12;
 pub mod fig12_picture;
 pub mod fig8;
+pub mod seed2;
 
 use crate::case::CaseSpec;
 
@@ -43,5 +44,17 @@ pub fn catalogue() -> Vec<CaseSpec> {
         fast: true,
         cost: 10,
         run: fig8::run,
+    },
+    CaseSpec {
+        name: "seed2",
+        title: "Seed 2 setup: 10-element scope in a rigid 1.38 m planar colon at constant rear velocity",
+        reference: "shared/seeds/001_ee196d1589e4654a.txt, tables 2–3 and \"Simulation Details\" (10-element 0.6 m \
+            scope, EI 0.003, EA 700; 23-element 1.38 m colon, 30 mm inner diameter, μ = 0.4; constant rear velocity; \
+            5 s in 20,000 steps). The seed reports no force curve, so the checks are plausibility bands \
+            (REFERENCE §3 handle forces) and the tip following the lumen.",
+        scenario: Some("validation/cases/seed2.toml"),
+        fast: false,
+        cost: 40,
+        run: seed2::run,
     }]
 }
