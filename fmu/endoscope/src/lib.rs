@@ -1,1 +1,94 @@
-//! VesEndoscope FMU (in progress).
+//! # ves-endoscope-fmu: the `VesEndoscope` FMI 2.0 FMU
+//!
+//! The VES physics core ([`ves_physics`]) exported as one FMU implementing both **Co-Simulation**
+//! and **Model Exchange** through the generic export layer ([`ves_fmi_export`]). The crate is a
+//! `cdylib` (the FMU binary) and an `rlib` (the [`package`] builder, the variable table and the
+//! model, used by the CLI and the tests).
+//!
+//! ## Variables
+//! One table ([`vars::table`], a `OnceLock<Vec<VarSpec>>`) drives get/set dispatch (in the
+//! export layer), `modelDescription.xml`, `documentation/index.html` and the GUID
+//! (`ModelDescription::from_table(..).guid()`). The contract:
+//!
+//! * inputs `insertion_depth` [m], `roll_angle` [rad] (motion-driven), `thrust_force` [N],
+//!   `twist_torque` [N.m] (force-driven), `tip_angulation_ud`, `tip_angulation_lr` [rad]. Start
+//!   values: the default scenario's programs at t = 0. Inputs never set by the importer take
+//!   the *loaded* scenario's values at the start time when the simulation is built.
+//! * parameters `drive_mode` (Integer, 1 = motion, 2 = force), `scenario` (String: a file in the
+//!   FMU's `resources/`, or an absolute path; empty = embedded default), `mu_static`,
+//!   `mu_kinetic`, `wall_stiffness` [N/m], `wall_damping` [N.s/m] (tunable), `internal_step` [s],
+//!   `use_scenario_program` (Boolean: replay the scenario's programs, ignore the inputs).
+//!   Start values are the default scenario's. A parameter the importer **sets** overrides the
+//!   loaded scenario; one it does not set keeps the scenario's value (so `scenario =
+//!   "motion_insertion.toml"` alone gives that file's drive mode and contact law).
+//! * outputs `handle_force`, `handle_torque`, `insertion_depth_actual`, `roll_angle_actual`,
+//!   `tip_position[1..3]`, `tip_direction[1..3]`, `contact_count`, `max_contact_force`,
+//!   `contact_force[1..64]`, `solver_iterations`, plus `handle_wrench[1..6]`,
+//!   `colon_force[1..3]`, `colon_axial_force`, `solver_status`, energies and powers. Counts and
+//!   codes are Reals with integral values (they change between events in ME).
+//! * calculated parameter `node_count`.
+//!
+//! **Fixed-size table.** The scope discretization comes from the scenario, but FMI needs a
+//! fixed variable set: the table provides for [`vars::MAX_NODES`] = 64 nodes (63 segments).
+//! `contact_force[i]` beyond the scenario's node count reads 0. The ME state vector always
+//! has [`vars::N_STATES`] = 255 entries, `node_position[i,1..3]` (i = 1..64) then
+//! `segment_roll[j]` (j = 1..63); entries beyond the scenario's nodes/segments are padding:
+//! they read 0, setting them has no effect and their derivatives are 0. A scenario with more
+//! than 63 segments is refused with `fmi2Error`.
+//!
+//! ## Co-Simulation
+//! A communication step is split into internal steps of `internal_step` on the grid
+//! `t_start + k·h` (the last one shortened to land exactly on the communication point; a
+//! communication point within 1e-9·h of a grid point is that grid point), so communication
+//! points on the grid reproduce `ves run` exactly. Inputs are held over the communication
+//! step. A [`ves_physics::StepError`] (solver failure after the core's halved retries) ends
+//! the step with `fmi2Discard`, the state at the last successful internal step and
+//! `fmi2GetRealStatus(fmi2LastSuccessfulTime)` reporting its time. Outputs at a communication
+//! point are those of the last internal step.
+//!
+//! ## Model Exchange
+//! States are the node positions and segment rolls; derivatives are the velocities of the
+//! quasi-static velocity problem (the same conic program as a step of size `internal_step`,
+//! solved without integrating: [`ves_physics::Simulation::derivatives`]). Evaluations are
+//! cached: setting states that differ only in padding, or re-reading, costs nothing.
+//! `fmi2CompletedIntegratorStep` accepts the friction stick/slip state of the accepted
+//! point. Nominals: 0.1 m for positions, 1 rad for rolls. No event indicators. Only
+//! quasi-static scenarios are accepted in ME (the dynamic model has velocity states).
+//!
+//! ## FMU state
+//! `fmi2GetFMUstate`/`SetFMUstate` snapshot [`model::Snapshot`]: parameters, loaded scenario,
+//! inputs, physics [`ves_physics::State`], current outputs and the step grid position.
+//! Serialized form (inside the export layer's `VESF` header with the GUID): magic `VESE`,
+//! format version [`model::STATE_VERSION`], payload length, then the model identifier and
+//! the JSON of the snapshot (`serde_json` with `float_roundtrip`, so values restore bit for
+//! bit). A wrong magic, version, length or model is refused with a message saying which.
+//!
+//! ## Directional derivatives
+//! With respect to the six inputs, of every output and (ME) state derivative, by central
+//! finite differences `(y(u + δ e_k) − y(u − δ e_k)) / 2δ` with the per-input
+//! [`vars::FD_DELTA`] (10 µm, 0.1 mrad, 1 mN, 10 µN·m, 0.1 mrad, 0.1 mrad):
+//! * CS: `y` = outputs of the next internal step taken from the current state
+//!   ([`ves_physics::Simulation::probe`], side-effect free) — the local haptic stiffness
+//!   ∂handle_force/∂insertion_depth, ∂handle_torque/∂roll_angle and cross terms, equal to a
+//!   finite difference of `fmi2DoStep(t, internal_step)` at perturbed inputs;
+//! * ME: `y` = outputs/derivatives of the velocity problem at the current state.
+//!
+//! Consistent with the declared `dependencies`: outputs of the velocity problem (forces,
+//! torques, wrench, contacts, solver, powers) and state derivatives depend on all states and
+//! all inputs; pose outputs (`insertion_depth_actual`, `roll_angle_actual`, `tip_*`,
+//! `max_penetration`, `wall_energy`) on the states only and report 0; `elastic_energy` on the
+//! states and the angulation inputs. Knowns must be inputs. With `use_scenario_program` the
+//! inputs are ignored and all derivatives are 0.
+//!
+//! ## Packaging
+//! [`package::build_fmu`] writes the `.fmu` (deterministic zip); `ves fmu build` runs cargo
+//! and calls it.
+#![deny(unsafe_code)]
+
+pub mod model;
+pub mod package;
+pub mod vars;
+
+pub use model::Endoscope;
+
+ves_fmi_export::export_fmi2!(Endoscope);

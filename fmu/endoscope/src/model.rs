@@ -1,0 +1,970 @@
+//! [`Endoscope`]: the [`FmuModel`] implementation wrapping [`ves_physics::Simulation`].
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use ves_fmi_export::state::{ByteReader, ByteWriter};
+use ves_fmi_export::{
+    Capabilities, Category, FmuKind, FmuModel, InstantiateContext, Logger, ModelError, StepEvent,
+    StepResult, VarSpec,
+};
+use ves_physics::{DriveInputs, DriveMode, ModelMode, Scenario, Simulation, State, StepOutputs};
+
+use crate::vars::{self, vr, FD_DELTA, MAX_NODES, NOMINAL_POSITION, NOMINAL_ROLL, N_STATES};
+
+/// Magic and version of the model part of a serialized FMU state (the export layer wraps it
+/// in its own `VESF` header with the GUID). Bump the version whenever [`Snapshot`] changes.
+pub const STATE_MAGIC: [u8; 4] = *b"VESE";
+pub const STATE_VERSION: u32 = 1;
+
+/// Parameters as set by the importer (`None` = not set: the loaded scenario's value applies)
+/// plus the loaded scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Config {
+    /// Value of the `scenario` String parameter.
+    pub scenario_param: String,
+    /// The scenario it names, as parsed (before parameter overrides).
+    pub base: Scenario,
+    pub drive_mode: Option<i32>,
+    pub mu_static: Option<f64>,
+    pub mu_kinetic: Option<f64>,
+    pub wall_stiffness: Option<f64>,
+    pub wall_damping: Option<f64>,
+    pub internal_step: Option<f64>,
+    pub use_scenario_program: bool,
+}
+
+impl Config {
+    fn new() -> Self {
+        Config {
+            scenario_param: String::new(),
+            base: vars::default_scenario().clone(),
+            drive_mode: None,
+            mu_static: None,
+            mu_kinetic: None,
+            wall_stiffness: None,
+            wall_damping: None,
+            internal_step: None,
+            use_scenario_program: false,
+        }
+    }
+
+    fn mode(&self) -> DriveMode {
+        match self.drive_mode {
+            Some(1) => DriveMode::Motion,
+            Some(_) => DriveMode::Force,
+            None => self.base.drive.mode,
+        }
+    }
+
+    /// Internal step [s].
+    pub fn h(&self) -> f64 {
+        self.internal_step.unwrap_or(self.base.internal_step)
+    }
+
+    /// The scenario with the parameter overrides applied.
+    pub fn effective(&self) -> Scenario {
+        let mut s = self.base.clone();
+        s.drive.mode = self.mode();
+        let c = &mut s.contact;
+        c.mu_static = self.mu_static.unwrap_or(c.mu_static);
+        c.mu_kinetic = self.mu_kinetic.unwrap_or(c.mu_kinetic);
+        c.wall_stiffness = self.wall_stiffness.unwrap_or(c.wall_stiffness);
+        c.wall_damping = self.wall_damping.unwrap_or(c.wall_damping);
+        s.internal_step = self.h();
+        s.duration = s.duration.max(s.internal_step);
+        s
+    }
+}
+
+/// The running simulation and what the FMU tracks about it.
+struct Run {
+    sim: Simulation,
+    /// Outputs reported by get: last internal step (CS) or last evaluation (ME).
+    out: StepOutputs,
+    /// Start time of the experiment; the internal-step grid is `t_start + k h`.
+    t_start: f64,
+    /// Internal grid steps completed.
+    k: u64,
+    /// ME: derivatives (physics layout) valid for the current state/inputs/time.
+    me_valid: bool,
+    me_dx: Vec<f64>,
+    /// Scratch in physics state layout.
+    scratch: Vec<f64>,
+}
+
+/// Snapshot of the model for `fmi2GetFMUstate` (plain data, serde-serializable).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Snapshot {
+    pub config: Config,
+    pub inputs: [f64; 6],
+    pub inputs_set: [bool; 6],
+    pub start_time: f64,
+    pub initialized: bool,
+    pub run: Option<RunSnapshot>,
+}
+
+/// The simulation part of a [`Snapshot`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunSnapshot {
+    pub state: State,
+    pub out: StepOutputs,
+    pub t_start: f64,
+    pub k: u64,
+}
+
+/// The `VesEndoscope` model.
+pub struct Endoscope {
+    log: Logger,
+    kind: FmuKind,
+    resource_dir: Option<PathBuf>,
+    cfg: Config,
+    inputs: [f64; 6],
+    inputs_set: [bool; 6],
+    start_time: f64,
+    initialized: bool,
+    run: Option<Run>,
+}
+
+fn to_drive(u: &[f64; 6]) -> DriveInputs {
+    DriveInputs {
+        insertion_depth: u[0],
+        roll_angle: u[1],
+        thrust_force: u[2],
+        twist_torque: u[3],
+        angulation_ud: u[4],
+        angulation_lr: u[5],
+    }
+}
+
+fn from_drive(d: &DriveInputs) -> [f64; 6] {
+    [
+        d.insertion_depth,
+        d.roll_angle,
+        d.thrust_force,
+        d.twist_torque,
+        d.angulation_ud,
+        d.angulation_lr,
+    ]
+}
+
+/// Relative tolerance for "this internal step lands on the communication point".
+const GRID_EPS: f64 = 1e-9;
+
+/// Which kind of unknown a Real value reference is, for get and directional derivatives.
+enum Unknown {
+    /// An output of the velocity problem (depends on the inputs).
+    Solve,
+    /// A pose output: a function of the state only (zero input sensitivity).
+    Pose,
+    /// The elastic energy: a function of the state and the tip angulation (rest curvature);
+    /// its input sensitivity is reported in model exchange (0 in co-simulation, where the
+    /// outputs of a communication point do not depend on the inputs set at that point).
+    Energy,
+    /// A state derivative with FMU state index.
+    Derivative(usize),
+}
+
+fn classify_unknown(r: u32) -> Option<Unknown> {
+    use vr::*;
+    let n = MAX_NODES as u32;
+    let ns = N_STATES as u32;
+    Some(match r {
+        INSERTION_DEPTH_ACTUAL | ROLL_ANGLE_ACTUAL | MAX_PENETRATION | WALL_ENERGY => Unknown::Pose,
+        _ if (TIP_POSITION..TIP_POSITION + 6).contains(&r) => Unknown::Pose,
+        ELASTIC_ENERGY => Unknown::Energy,
+        HANDLE_FORCE | HANDLE_TORQUE | CONTACT_COUNT | MAX_CONTACT_FORCE | SOLVER_ITERATIONS
+        | SOLVER_STATUS | COLON_AXIAL_FORCE | DISSIPATED_POWER | INPUT_POWER => Unknown::Solve,
+        _ if (HANDLE_WRENCH..HANDLE_WRENCH + 6).contains(&r) => Unknown::Solve,
+        _ if (COLON_FORCE..COLON_FORCE + 3).contains(&r) => Unknown::Solve,
+        _ if (CONTACT_FORCE..CONTACT_FORCE + n).contains(&r) => Unknown::Solve,
+        _ if (DERIVATIVES..DERIVATIVES + ns).contains(&r) => {
+            Unknown::Derivative((r - DERIVATIVES) as usize)
+        }
+        _ => return None,
+    })
+}
+
+/// Value of output `r` in `o` (`None` if `r` is not an output).
+pub fn output_value(o: &StepOutputs, r: u32) -> Option<f64> {
+    use vr::*;
+    let v3 = |v: &ves_physics::geometry::V3, i: u32| v[i as usize];
+    Some(match r {
+        HANDLE_FORCE => o.handle_force,
+        HANDLE_TORQUE => o.handle_torque,
+        INSERTION_DEPTH_ACTUAL => o.insertion_depth,
+        ROLL_ANGLE_ACTUAL => o.roll_angle,
+        _ if (TIP_POSITION..TIP_POSITION + 3).contains(&r) => v3(&o.tip_position, r - TIP_POSITION),
+        _ if (TIP_DIRECTION..TIP_DIRECTION + 3).contains(&r) => {
+            v3(&o.tip_direction, r - TIP_DIRECTION)
+        }
+        CONTACT_COUNT => o.contact_count as f64,
+        MAX_CONTACT_FORCE => o.max_contact_force,
+        SOLVER_ITERATIONS => f64::from(o.solver_iterations),
+        SOLVER_STATUS => f64::from(o.solver_status.code()),
+        _ if (HANDLE_WRENCH..HANDLE_WRENCH + 6).contains(&r) => {
+            o.handle_wrench[(r - HANDLE_WRENCH) as usize]
+        }
+        _ if (COLON_FORCE..COLON_FORCE + 3).contains(&r) => v3(&o.colon_force, r - COLON_FORCE),
+        COLON_AXIAL_FORCE => o.colon_axial_force,
+        MAX_PENETRATION => o.max_penetration,
+        ELASTIC_ENERGY => o.elastic_energy,
+        WALL_ENERGY => o.wall_energy,
+        DISSIPATED_POWER => o.dissipated_power,
+        INPUT_POWER => o.input_power,
+        _ if (CONTACT_FORCE..CONTACT_FORCE + MAX_NODES as u32).contains(&r) => o
+            .node_contact_force
+            .get((r - CONTACT_FORCE) as usize)
+            .map_or(0.0, |f| f.norm()),
+        _ => return None,
+    })
+}
+
+/// Resolves the `scenario` parameter to a file: absolute paths as given, anything else
+/// relative to the FMU's resources directory.
+fn resolve_scenario(name: &str, resource_dir: Option<&Path>) -> Result<PathBuf, String> {
+    let p = Path::new(name);
+    if p.is_absolute() {
+        return Ok(p.to_owned());
+    }
+    match resource_dir {
+        Some(dir) => Ok(dir.join(p)),
+        None => Err(format!(
+            "scenario \"{name}\" is a relative name, but the importer gave no usable \
+             fmuResourceLocation to resolve it in (pass an absolute path)"
+        )),
+    }
+}
+
+fn load_scenario(name: &str, resource_dir: Option<&Path>) -> Result<Scenario, String> {
+    if name.is_empty() {
+        return Ok(vars::default_scenario().clone());
+    }
+    let path = resolve_scenario(name, resource_dir)?;
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| format!("scenario \"{name}\": cannot read {}: {e}", path.display()))?;
+    let s = Scenario::from_toml_str(&text)
+        .map_err(|e| format!("scenario \"{name}\" ({}): {e}", path.display()))?;
+    s.validate()
+        .map_err(|e| format!("scenario \"{name}\" ({}): {e}", path.display()))?;
+    Ok(s)
+}
+
+impl Endoscope {
+    /// Builds the simulation from the current parameters if it does not exist yet.
+    fn ensure_run(&mut self) -> Result<&mut Run, ModelError> {
+        if self.run.is_none() {
+            let sc = self.cfg.effective();
+            let nodes = sc.scope.segments + 1;
+            if nodes > MAX_NODES {
+                return Err(ModelError::error(format!(
+                    "scenario has {} segments ({nodes} nodes); this FMU's variable table \
+                     provides for at most {} segments ({MAX_NODES} nodes)",
+                    sc.scope.segments,
+                    MAX_NODES - 1
+                )));
+            }
+            if self.kind == FmuKind::ModelExchange && sc.mode == ModelMode::Dynamic {
+                return Err(ModelError::error(
+                    "model exchange needs a quasi-static scenario (mode = \"quasi_static\"); \
+                     the dynamic model has velocity states the ME interface does not expose: \
+                     use co-simulation",
+                ));
+            }
+            let mut sim =
+                Simulation::new(&sc).map_err(|e| ModelError::error(format!("scenario: {e}")))?;
+            sim.set_time(self.start_time);
+            // Inputs the importer did not set take the scenario's values at the start time.
+            let init = vars::initial_inputs(&self.cfg.base, self.start_time);
+            for k in 0..6 {
+                if !self.inputs_set[k] {
+                    self.inputs[k] = init[k];
+                }
+            }
+            let n_phys = sim.n_states();
+            self.run = Some(Run {
+                out: sim.outputs().clone(),
+                sim,
+                t_start: self.start_time,
+                k: 0,
+                me_valid: false,
+                me_dx: vec![0.0; n_phys],
+                scratch: vec![0.0; n_phys],
+            });
+            if self.log.enabled(Category::Events) {
+                self.log.event(&format!(
+                    "built simulation: {} nodes, drive {:?}, internal step {} s",
+                    nodes,
+                    sc.drive.mode,
+                    self.cfg.h()
+                ));
+            }
+        }
+        Ok(self.run.as_mut().expect("just built"))
+    }
+
+    fn invalidate_run(&mut self) {
+        self.run = None;
+    }
+
+    fn invalidate_me(&mut self) {
+        if let Some(r) = &mut self.run {
+            r.me_valid = false;
+        }
+    }
+
+    /// The drive inputs in effect at time `t`.
+    fn inputs_at(&self, sim: &Simulation, t: f64) -> DriveInputs {
+        if self.cfg.use_scenario_program {
+            sim.inputs_at(t)
+        } else {
+            to_drive(&self.inputs)
+        }
+    }
+
+    /// ME: evaluates the velocity problem at the current state/inputs/time if needed.
+    fn ensure_me_eval(&mut self) -> Result<(), ModelError> {
+        let h = self.cfg.h();
+        self.ensure_run()?;
+        let run = self.run.as_ref().expect("built");
+        if run.me_valid {
+            return Ok(());
+        }
+        let inputs = self.inputs_at(&run.sim, run.sim.time());
+        let run = self.run.as_mut().expect("built");
+        run.sim
+            .derivatives(h, &inputs, &mut run.me_dx)
+            .map_err(|e| ModelError::error(format!("derivative evaluation failed: {e}")))?;
+        run.out = run.sim.outputs().clone();
+        run.me_valid = true;
+        Ok(())
+    }
+
+    /// Outputs current for a get: ME evaluates lazily, CS reports the last step.
+    fn current_outputs(&mut self) -> Result<&StepOutputs, ModelError> {
+        if self.kind == FmuKind::ModelExchange {
+            self.ensure_me_eval()?;
+        } else {
+            self.ensure_run()?;
+        }
+        Ok(&self.run.as_ref().expect("built").out)
+    }
+
+    fn nodes(&self) -> usize {
+        match &self.run {
+            Some(r) => r.sim.scope().n_nodes(),
+            None => self.cfg.base.scope.segments + 1,
+        }
+    }
+
+    /// Maps the physics state vector (x₀…x_N, θ₀…θ_{N−1}) to the padded FMU layout.
+    fn phys_to_fmu(nn: usize, phys: &[f64], fmu: &mut [f64]) {
+        fmu.fill(0.0);
+        fmu[..3 * nn].copy_from_slice(&phys[..3 * nn]);
+        let nseg = nn - 1;
+        fmu[3 * MAX_NODES..3 * MAX_NODES + nseg].copy_from_slice(&phys[3 * nn..3 * nn + nseg]);
+    }
+
+    fn fmu_to_phys(nn: usize, fmu: &[f64], phys: &mut [f64]) {
+        phys[..3 * nn].copy_from_slice(&fmu[..3 * nn]);
+        let nseg = nn - 1;
+        phys[3 * nn..3 * nn + nseg].copy_from_slice(&fmu[3 * MAX_NODES..3 * MAX_NODES + nseg]);
+    }
+
+    /// FMU state index `k` → physics state index (`None` for padding).
+    fn phys_index(nn: usize, k: usize) -> Option<usize> {
+        if k < 3 * MAX_NODES {
+            (k < 3 * nn).then_some(k)
+        } else {
+            let j = k - 3 * MAX_NODES;
+            (j < nn - 1).then_some(3 * nn + j)
+        }
+    }
+
+    fn state_value(&mut self, k: usize) -> Result<f64, ModelError> {
+        let run = self.ensure_run()?;
+        let s = run.sim.state();
+        let nn = s.x.len();
+        Ok(match Self::phys_index(nn, k) {
+            None => 0.0,
+            Some(p) if p < 3 * nn => s.x[p / 3][p % 3],
+            Some(p) => s.theta[p - 3 * nn],
+        })
+    }
+
+    fn derivative_value(&mut self, k: usize) -> Result<f64, ModelError> {
+        if self.kind == FmuKind::ModelExchange {
+            self.ensure_me_eval()?;
+            let run = self.run.as_ref().expect("built");
+            let nn = run.sim.scope().n_nodes();
+            return Ok(Self::phys_index(nn, k).map_or(0.0, |p| run.me_dx[p]));
+        }
+        // CS: the generalized velocities of the last internal step (interleaved layout:
+        // node i at 4i..4i+3, roll of segment j at 4j+3).
+        let run = self.ensure_run()?;
+        let s = run.sim.state();
+        let nn = s.x.len();
+        Ok(match Self::phys_index(nn, k) {
+            None => 0.0,
+            Some(p) if p < 3 * nn => s.v.get(4 * (p / 3) + p % 3).copied().unwrap_or(0.0),
+            Some(p) => s.v.get(4 * (p - 3 * nn) + 3).copied().unwrap_or(0.0),
+        })
+    }
+
+    /// The contact law changed after initialization: hand it to the simulation.
+    fn push_contact_law(&mut self) -> Result<(), ModelError> {
+        let sc = self.cfg.effective();
+        if let Some(run) = &mut self.run {
+            let c = &sc.contact;
+            run.sim
+                .set_contact_law(c.wall_stiffness, c.wall_damping, c.mu_static, c.mu_kinetic)
+                .map_err(|e| ModelError::error(format!("contact law: {e}")))?;
+            run.me_valid = false;
+        }
+        Ok(())
+    }
+
+    /// Size of the next internal step as `do_step` would take it (for derivatives).
+    fn next_internal(&self, run: &Run) -> (f64, f64) {
+        let h = self.cfg.h();
+        let next = run.t_start + (run.k + 1) as f64 * h;
+        let dt = next - run.sim.time();
+        if dt > GRID_EPS * h {
+            (dt, next)
+        } else {
+            (h, run.sim.time() + h)
+        }
+    }
+
+    /// Evaluates the unknowns for drive inputs `u` (CS: one probe step; ME: the velocity
+    /// problem), writing them to `y`.
+    fn eval_unknowns(
+        &mut self,
+        unknowns: &[(u32, Unknown)],
+        u: &DriveInputs,
+        y: &mut [f64],
+    ) -> Result<(), ModelError> {
+        let h = self.cfg.h();
+        let kind = self.kind;
+        let (h_next, _) = self.next_internal(self.run.as_ref().expect("built"));
+        let run = self.run.as_mut().expect("built");
+        let fail = |e: ves_physics::StepError| {
+            ModelError::error(format!("directional derivative: evaluation failed: {e}"))
+        };
+        match kind {
+            FmuKind::CoSimulation => {
+                let o = run.sim.probe(h_next, u).map_err(fail)?;
+                for ((r, what), yi) in unknowns.iter().zip(y.iter_mut()) {
+                    *yi = match what {
+                        Unknown::Derivative(_) => {
+                            return Err(ModelError::error(
+                                "directional derivatives of state derivatives are provided in \
+                                 model exchange only",
+                            ))
+                        }
+                        _ => output_value(&o, *r).unwrap_or(0.0),
+                    };
+                }
+            }
+            FmuKind::ModelExchange => {
+                let mut dx = std::mem::take(&mut run.scratch);
+                let r = run.sim.derivatives(h, u, &mut dx);
+                let nn = run.sim.scope().n_nodes();
+                let o = run.sim.outputs();
+                let res = r.map_err(fail).map(|()| {
+                    for ((r, what), yi) in unknowns.iter().zip(y.iter_mut()) {
+                        *yi = match what {
+                            Unknown::Derivative(k) => {
+                                Self::phys_index(nn, *k).map_or(0.0, |p| dx[p])
+                            }
+                            _ => output_value(o, *r).unwrap_or(0.0),
+                        };
+                    }
+                });
+                run.scratch = dx;
+                // The evaluation overwrote the cached outputs / friction proposal.
+                run.me_valid = false;
+                res?;
+            }
+        }
+        Ok(())
+    }
+}
+
+fn set_opt(slot: &mut Option<f64>, v: f64) {
+    *slot = Some(v);
+}
+
+impl FmuModel for Endoscope {
+    type State = Snapshot;
+
+    const CAPABILITIES: Capabilities = Capabilities {
+        model_exchange: true,
+        co_simulation: true,
+    };
+
+    fn variables() -> &'static [VarSpec] {
+        vars::table()
+    }
+
+    fn guid() -> &'static str {
+        vars::guid()
+    }
+
+    fn instantiate(ctx: &InstantiateContext) -> Result<Self, ModelError> {
+        Ok(Endoscope {
+            log: ctx.logger.clone(),
+            kind: ctx.kind,
+            resource_dir: ctx.resource_dir.clone(),
+            cfg: Config::new(),
+            inputs: vars::default_inputs(),
+            inputs_set: [false; 6],
+            start_time: 0.0,
+            initialized: false,
+            run: None,
+        })
+    }
+
+    fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start: f64,
+        _stop: Option<f64>,
+    ) -> Result<(), ModelError> {
+        self.start_time = start;
+        self.invalidate_run();
+        if let Some(tol) = tolerance {
+            if self.log.enabled(Category::Solver) {
+                self.log.solver(&format!(
+                    "tolerance {tol} noted; the contact solver runs at its own fixed \
+                     tolerances (co-simulation accuracy is set by internal_step)"
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn exit_initialization(&mut self) -> Result<(), ModelError> {
+        self.ensure_run()?;
+        self.initialized = true;
+        self.invalidate_me();
+        Ok(())
+    }
+
+    fn get_real(&mut self, r: u32) -> Result<f64, ModelError> {
+        use vr::*;
+        let c = &self.cfg.base.contact;
+        match r {
+            INSERTION_DEPTH..=TIP_ANGULATION_LR => return Ok(self.inputs[r as usize]),
+            MU_STATIC => return Ok(self.cfg.mu_static.unwrap_or(c.mu_static)),
+            MU_KINETIC => return Ok(self.cfg.mu_kinetic.unwrap_or(c.mu_kinetic)),
+            WALL_STIFFNESS => return Ok(self.cfg.wall_stiffness.unwrap_or(c.wall_stiffness)),
+            WALL_DAMPING => return Ok(self.cfg.wall_damping.unwrap_or(c.wall_damping)),
+            INTERNAL_STEP => return Ok(self.cfg.h()),
+            _ => {}
+        }
+        let ns = N_STATES as u32;
+        if (STATES..STATES + ns).contains(&r) {
+            return self.state_value((r - STATES) as usize);
+        }
+        if (DERIVATIVES..DERIVATIVES + ns).contains(&r) {
+            return self.derivative_value((r - DERIVATIVES) as usize);
+        }
+        let o = self.current_outputs()?;
+        output_value(o, r).ok_or_else(|| ModelError::error(format!("no Real variable {r}")))
+    }
+
+    fn set_real(&mut self, r: u32, value: f64) -> Result<(), ModelError> {
+        use vr::*;
+        match r {
+            INSERTION_DEPTH..=TIP_ANGULATION_LR => {
+                self.inputs[r as usize] = value;
+                self.inputs_set[r as usize] = true;
+                self.invalidate_me();
+                return Ok(());
+            }
+            INTERNAL_STEP => {
+                set_opt(&mut self.cfg.internal_step, value);
+                self.invalidate_run();
+                return Ok(());
+            }
+            _ => {}
+        }
+        let old = self.cfg.clone();
+        match r {
+            MU_STATIC => set_opt(&mut self.cfg.mu_static, value),
+            MU_KINETIC => set_opt(&mut self.cfg.mu_kinetic, value),
+            WALL_STIFFNESS => set_opt(&mut self.cfg.wall_stiffness, value),
+            WALL_DAMPING => set_opt(&mut self.cfg.wall_damping, value),
+            _ => return Err(ModelError::error(format!("Real {r} is not settable"))),
+        }
+        if self.initialized {
+            if let Err(e) = self.push_contact_law() {
+                self.cfg = old;
+                return Err(e);
+            }
+        } else {
+            self.invalidate_run();
+        }
+        Ok(())
+    }
+
+    fn get_integer(&mut self, r: u32) -> Result<i32, ModelError> {
+        match r {
+            vr::DRIVE_MODE => Ok(match self.cfg.mode() {
+                DriveMode::Motion => 1,
+                DriveMode::Force => 2,
+            }),
+            vr::NODE_COUNT => Ok(self.nodes() as i32),
+            _ => Err(ModelError::error(format!("no Integer variable {r}"))),
+        }
+    }
+
+    fn set_integer(&mut self, r: u32, value: i32) -> Result<(), ModelError> {
+        match r {
+            vr::DRIVE_MODE => {
+                self.cfg.drive_mode = Some(value);
+                self.invalidate_run();
+                Ok(())
+            }
+            _ => Err(ModelError::error(format!("Integer {r} is not settable"))),
+        }
+    }
+
+    fn get_boolean(&mut self, r: u32) -> Result<bool, ModelError> {
+        match r {
+            vr::USE_SCENARIO_PROGRAM => Ok(self.cfg.use_scenario_program),
+            _ => Err(ModelError::error(format!("no Boolean variable {r}"))),
+        }
+    }
+
+    fn set_boolean(&mut self, r: u32, value: bool) -> Result<(), ModelError> {
+        match r {
+            vr::USE_SCENARIO_PROGRAM => {
+                self.cfg.use_scenario_program = value;
+                self.invalidate_run();
+                Ok(())
+            }
+            _ => Err(ModelError::error(format!("Boolean {r} is not settable"))),
+        }
+    }
+
+    fn get_string(&mut self, r: u32) -> Result<String, ModelError> {
+        match r {
+            vr::SCENARIO => Ok(self.cfg.scenario_param.clone()),
+            _ => Err(ModelError::error(format!("no String variable {r}"))),
+        }
+    }
+
+    fn set_string(&mut self, r: u32, value: &str) -> Result<(), ModelError> {
+        if r != vr::SCENARIO {
+            return Err(ModelError::error(format!("String {r} is not settable")));
+        }
+        let s = load_scenario(value, self.resource_dir.as_deref()).map_err(ModelError::error)?;
+        self.cfg.scenario_param = value.to_owned();
+        self.cfg.base = s;
+        self.invalidate_run();
+        if self.log.enabled(Category::Events) {
+            self.log.event(&format!("scenario \"{value}\" loaded"));
+        }
+        Ok(())
+    }
+
+    // ---- co-simulation ----
+
+    fn do_step(&mut self, t: f64, h_comm: f64) -> Result<StepResult, ModelError> {
+        let h = self.cfg.h();
+        self.ensure_run()?;
+        let t_end = t + h_comm;
+        let tol = GRID_EPS * h;
+        let mut steps = 0u32;
+        loop {
+            let run = self.run.as_ref().expect("built");
+            let now = run.sim.time();
+            let grid = run.t_start + (run.k + 1) as f64 * h;
+            // Next stop: the next grid point, or the communication point if that comes first.
+            let (target, on_grid) = if grid <= t_end + tol {
+                (grid, true)
+            } else {
+                (t_end, false)
+            };
+            let dt = target - now;
+            if dt <= tol {
+                if on_grid {
+                    // Already at this grid point (communication point within tolerance of it).
+                    self.run.as_mut().expect("built").k += 1;
+                    continue;
+                }
+                break;
+            }
+            let inputs = self.inputs_at(&run.sim, target);
+            let run = self.run.as_mut().expect("built");
+            match run.sim.step(dt, &inputs) {
+                Ok(o) => {
+                    run.out.clone_from(o);
+                    steps += 1;
+                    if on_grid {
+                        run.k += 1;
+                    }
+                }
+                Err(e) => {
+                    let lst = run.sim.time().clamp(t, t_end);
+                    self.log.warning(&format!(
+                        "fmi2DoStep: internal step from t = {now} by {dt} s failed: {e}; \
+                         discarding the rest of the communication step"
+                    ));
+                    return Ok(StepResult::Discard {
+                        last_successful_time: lst,
+                    });
+                }
+            }
+            if !on_grid || (target - t_end).abs() <= tol {
+                break;
+            }
+        }
+        if self.log.enabled(Category::Solver) {
+            let o = &self.run.as_ref().expect("built").out;
+            self.log.solver(&format!(
+                "doStep t = {t} + {h_comm}: {steps} internal steps, {} contacts, handle force \
+                 {} N, {} iterations in the last step",
+                o.contact_count, o.handle_force, o.solver_iterations
+            ));
+        }
+        Ok(StepResult::Ok)
+    }
+
+    // ---- model exchange ----
+
+    fn n_states(&self) -> usize {
+        N_STATES
+    }
+
+    fn set_time(&mut self, t: f64) {
+        if let Some(run) = &mut self.run {
+            if run.sim.time() != t {
+                run.sim.set_time(t);
+                if self.cfg.use_scenario_program {
+                    run.me_valid = false;
+                }
+            }
+        }
+    }
+
+    fn get_states(&mut self, x: &mut [f64]) {
+        match self.ensure_run() {
+            Ok(run) => {
+                let nn = run.sim.scope().n_nodes();
+                let mut phys = std::mem::take(&mut run.scratch);
+                run.sim.get_continuous_states(&mut phys);
+                Self::phys_to_fmu(nn, &phys, x);
+                run.scratch = phys;
+            }
+            Err(e) => {
+                self.log.error(&format!("fmi2GetContinuousStates: {e}"));
+                x.fill(0.0);
+            }
+        }
+    }
+
+    fn set_states(&mut self, x: &[f64]) -> Result<(), ModelError> {
+        let run = self.ensure_run()?;
+        let nn = run.sim.scope().n_nodes();
+        let mut cur = std::mem::take(&mut run.scratch);
+        run.sim.get_continuous_states(&mut cur);
+        let mut new = cur.clone();
+        Self::fmu_to_phys(nn, x, &mut new);
+        let r = if new == cur {
+            // Only padding changed (e.g. a finite-difference Jacobian column): cache stays.
+            Ok(())
+        } else {
+            run.me_valid = false;
+            run.sim
+                .set_continuous_states(&new)
+                .map_err(|e| ModelError::error(format!("fmi2SetContinuousStates: {e}")))
+        };
+        run.scratch = cur;
+        r
+    }
+
+    fn derivatives(&mut self, dx: &mut [f64]) -> Result<(), ModelError> {
+        self.ensure_me_eval()?;
+        let run = self.run.as_ref().expect("built");
+        Self::phys_to_fmu(run.sim.scope().n_nodes(), &run.me_dx, dx);
+        Ok(())
+    }
+
+    fn nominals(&self, x: &mut [f64]) {
+        x[..3 * MAX_NODES].fill(NOMINAL_POSITION);
+        x[3 * MAX_NODES..].fill(NOMINAL_ROLL);
+    }
+
+    fn enter_event_mode(&mut self) -> Result<(), ModelError> {
+        Ok(())
+    }
+
+    fn completed_integrator_step(&mut self) -> Result<StepEvent, ModelError> {
+        // Accept the friction stick/slip proposal of an evaluation at the accepted state.
+        self.ensure_me_eval()?;
+        let run = self.run.as_mut().expect("built");
+        run.sim.completed_integrator_step();
+        run.me_valid = false;
+        Ok(StepEvent::default())
+    }
+
+    // ---- FMU state ----
+
+    fn get_state(&self) -> Snapshot {
+        Snapshot {
+            config: self.cfg.clone(),
+            inputs: self.inputs,
+            inputs_set: self.inputs_set,
+            start_time: self.start_time,
+            initialized: self.initialized,
+            run: self.run.as_ref().map(|r| RunSnapshot {
+                state: r.sim.state().clone(),
+                out: r.out.clone(),
+                t_start: r.t_start,
+                k: r.k,
+            }),
+        }
+    }
+
+    fn set_state(&mut self, s: &Snapshot) -> Result<(), ModelError> {
+        let same_sim = self.run.is_some() && self.cfg.effective() == s.config.effective();
+        self.cfg = s.config.clone();
+        self.inputs = s.inputs;
+        self.inputs_set = s.inputs_set;
+        self.start_time = s.start_time;
+        match &s.run {
+            None => self.run = None,
+            Some(rs) => {
+                if !same_sim {
+                    self.run = None;
+                    // Builds from the snapshot's config; the inputs are restored below.
+                    self.ensure_run()?;
+                    self.inputs = s.inputs;
+                }
+                let run = self.run.as_mut().expect("built");
+                run.sim
+                    .set_state(rs.state.clone())
+                    .map_err(|e| ModelError::error(format!("FMU state: {e}")))?;
+                run.out = rs.out.clone();
+                run.t_start = rs.t_start;
+                run.k = rs.k;
+                run.me_valid = false;
+            }
+        }
+        self.initialized = s.initialized;
+        Ok(())
+    }
+
+    fn serialize_state(s: &Snapshot) -> Vec<u8> {
+        let json = serde_json::to_vec(s).expect("FMU state is plain serializable data");
+        let mut w = ByteWriter::new();
+        w.str(vars::MODEL_IDENTIFIER).bytes(&json);
+        ves_fmi_export::state::encode(STATE_MAGIC, STATE_VERSION, &w.finish())
+    }
+
+    fn deserialize_state(bytes: &[u8]) -> Result<Snapshot, ModelError> {
+        let p = ves_fmi_export::state::decode(STATE_MAGIC, STATE_VERSION, bytes)?;
+        let mut r = ByteReader::new(p);
+        let id = r.str()?;
+        if id != vars::MODEL_IDENTIFIER {
+            return Err(ModelError::error(format!(
+                "serialized state belongs to model \"{id}\", not {}",
+                vars::MODEL_IDENTIFIER
+            )));
+        }
+        let json = r.bytes()?;
+        r.finish()?;
+        let s: Snapshot = serde_json::from_slice(json)
+            .map_err(|e| ModelError::error(format!("serialized state is corrupt: {e}")))?;
+        if let Some(rs) = &s.run {
+            let nn = rs.state.x.len();
+            if nn > MAX_NODES || nn != s.config.effective().scope.segments + 1 {
+                return Err(ModelError::error(format!(
+                    "serialized state has {nn} nodes, inconsistent with its scenario"
+                )));
+            }
+        }
+        Ok(s)
+    }
+
+    // ---- directional derivatives ----
+
+    fn directional_derivative(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        dv_known: &[f64],
+        dv_unknown: &mut [f64],
+    ) -> Result<(), ModelError> {
+        let mut classified = Vec::with_capacity(unknowns.len());
+        for &u in unknowns {
+            let c = classify_unknown(u).ok_or_else(|| {
+                ModelError::error(format!(
+                    "directional derivative: unknown vr {u} is not an output or state \
+                     derivative"
+                ))
+            })?;
+            classified.push((u, c));
+        }
+        for &k in knowns {
+            if !vr::INPUTS.contains(&k) {
+                return Err(ModelError::error(format!(
+                    "directional derivative: known vr {k} is not an input (derivatives are \
+                     provided with respect to the six drive inputs)"
+                )));
+            }
+        }
+        dv_unknown.fill(0.0);
+        if self.cfg.use_scenario_program {
+            // The inputs are ignored: every sensitivity to them is zero.
+            return Ok(());
+        }
+        self.ensure_run()?;
+        if self.kind == FmuKind::ModelExchange {
+            // Make sure the nominal evaluation exists (and is restored afterwards).
+            self.ensure_me_eval()?;
+        }
+        let base = {
+            let run = self.run.as_ref().expect("built");
+            let (_, t_next) = self.next_internal(run);
+            let t = match self.kind {
+                FmuKind::CoSimulation => t_next,
+                FmuKind::ModelExchange => run.sim.time(),
+            };
+            from_drive(&self.inputs_at(&run.sim, t))
+        };
+        let mut yp = vec![0.0; unknowns.len()];
+        let mut ym = vec![0.0; unknowns.len()];
+        for (&k, &dk) in knowns.iter().zip(dv_known) {
+            if dk == 0.0 {
+                continue;
+            }
+            let ki = k as usize;
+            let delta = FD_DELTA[ki];
+            let mut up = base;
+            up[ki] += delta;
+            let mut um = base;
+            um[ki] -= delta;
+            self.eval_unknowns(&classified, &to_drive(&up), &mut yp)?;
+            self.eval_unknowns(&classified, &to_drive(&um), &mut ym)?;
+            for (i, (_, what)) in classified.iter().enumerate() {
+                let zero = match what {
+                    Unknown::Pose => true,
+                    Unknown::Energy => self.kind == FmuKind::CoSimulation,
+                    _ => false,
+                };
+                if zero {
+                    continue;
+                }
+                dv_unknown[i] += (yp[i] - ym[i]) / (2.0 * delta) * dk;
+            }
+        }
+        if self.kind == FmuKind::ModelExchange {
+            self.ensure_me_eval()?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,797 @@
+//! The one variable table of `VesEndoscope`, its metadata and everything derived from it
+//! (modelDescription.xml, GUID, HTML documentation).
+//!
+//! Value-reference layout (unique per base type):
+//!
+//! | Real vr          | variables                                                        |
+//! |------------------|------------------------------------------------------------------|
+//! | 0–5              | inputs `insertion_depth` … `tip_angulation_lr`                    |
+//! | 10–14            | parameters `mu_static` … `internal_step`                          |
+//! | 20–49            | scalar outputs (handle, pose, contacts, energies, solver)         |
+//! | 100–163          | `contact_force[1..64]`                                            |
+//! | 1000–1254        | continuous states `node_position[i,c]`, `segment_roll[j]`         |
+//! | 2000–2254        | their derivatives                                                 |
+//!
+//! Integer: 0 `drive_mode`, 1 `node_count` (calculated parameter). Boolean: 0
+//! `use_scenario_program`. String: 0 `scenario`.
+//!
+//! The table is static, but the scope discretization comes from the scenario, so per-node
+//! variables are declared for [`MAX_NODES`] nodes: entries beyond the scenario's node count read
+//! 0, padded continuous states are 0 with derivative 0.
+
+use std::sync::OnceLock;
+
+use ves_fmi_export::{Causality, Initial, VarSpec, VarType, Variability, LOG_CATEGORIES};
+use ves_modeldescription::{
+    BaseUnit, CoSimulationCaps, DefaultExperiment, FmuMeta, LogCategory, ModelDescription,
+    ModelExchangeCaps, Unit,
+};
+use ves_physics::{DriveMode, Scenario};
+
+/// `modelIdentifier` (names the shared library `binaries/linux64/VesEndoscope.so`).
+pub const MODEL_IDENTIFIER: &str = "VesEndoscope";
+
+/// Maximum number of scope nodes (handle … tip) the fixed table provides for:
+/// scenarios with `scope.segments <= MAX_NODES - 1` are accepted.
+pub const MAX_NODES: usize = 64;
+/// Maximum number of segments (`MAX_NODES - 1`).
+pub const MAX_SEGMENTS: usize = MAX_NODES - 1;
+/// Number of continuous states declared (3 per node plus one roll per segment).
+pub const N_STATES: usize = 3 * MAX_NODES + MAX_SEGMENTS;
+
+/// Nominal value of a node coordinate state [m].
+pub const NOMINAL_POSITION: f64 = 0.1;
+/// Nominal value of a segment roll state [rad].
+pub const NOMINAL_ROLL: f64 = 1.0;
+
+/// Default experiment: the first 10 s of the default scenario (free insertion, then the
+/// scope meets the colon wall at about 5 s), sampled every 0.1 s.
+pub const DEFAULT_START: f64 = 0.0;
+pub const DEFAULT_STOP: f64 = 10.0;
+pub const DEFAULT_STEP: f64 = 0.1;
+pub const DEFAULT_TOLERANCE: f64 = 1e-4;
+
+/// Value references.
+pub mod vr {
+    // ---- Real inputs ----
+    pub const INSERTION_DEPTH: u32 = 0;
+    pub const ROLL_ANGLE: u32 = 1;
+    pub const THRUST_FORCE: u32 = 2;
+    pub const TWIST_TORQUE: u32 = 3;
+    pub const TIP_ANGULATION_UD: u32 = 4;
+    pub const TIP_ANGULATION_LR: u32 = 5;
+    /// All Real inputs, in [`ves_physics::DriveInputs`] field order.
+    pub const INPUTS: [u32; 6] = [0, 1, 2, 3, 4, 5];
+
+    // ---- Real parameters ----
+    pub const MU_STATIC: u32 = 10;
+    pub const MU_KINETIC: u32 = 11;
+    pub const WALL_STIFFNESS: u32 = 12;
+    pub const WALL_DAMPING: u32 = 13;
+    pub const INTERNAL_STEP: u32 = 14;
+
+    // ---- Real outputs ----
+    pub const HANDLE_FORCE: u32 = 20;
+    pub const HANDLE_TORQUE: u32 = 21;
+    pub const INSERTION_DEPTH_ACTUAL: u32 = 22;
+    pub const ROLL_ANGLE_ACTUAL: u32 = 23;
+    /// `tip_position[1..3]` = 24, 25, 26.
+    pub const TIP_POSITION: u32 = 24;
+    /// `tip_direction[1..3]` = 27, 28, 29.
+    pub const TIP_DIRECTION: u32 = 27;
+    pub const CONTACT_COUNT: u32 = 30;
+    pub const MAX_CONTACT_FORCE: u32 = 31;
+    pub const SOLVER_ITERATIONS: u32 = 32;
+    pub const SOLVER_STATUS: u32 = 33;
+    /// `handle_wrench[1..6]` = 34..39.
+    pub const HANDLE_WRENCH: u32 = 34;
+    /// `colon_force[1..3]` = 40, 41, 42.
+    pub const COLON_FORCE: u32 = 40;
+    pub const COLON_AXIAL_FORCE: u32 = 43;
+    pub const MAX_PENETRATION: u32 = 44;
+    pub const ELASTIC_ENERGY: u32 = 45;
+    pub const WALL_ENERGY: u32 = 46;
+    pub const DISSIPATED_POWER: u32 = 47;
+    pub const INPUT_POWER: u32 = 48;
+    /// `contact_force[1..MAX_NODES]` = 100 ...
+    pub const CONTACT_FORCE: u32 = 100;
+
+    /// First continuous state: `node_position[i,c]` = `STATES + 3 (i-1) + (c-1)`,
+    /// `segment_roll[j]` = `STATES + 3 MAX_NODES + (j-1)`.
+    pub const STATES: u32 = 1000;
+    /// First state derivative (same layout as [`STATES`]).
+    pub const DERIVATIVES: u32 = 2000;
+
+    // ---- Integer ----
+    pub const DRIVE_MODE: u32 = 0;
+    pub const NODE_COUNT: u32 = 1;
+    // ---- Boolean ----
+    pub const USE_SCENARIO_PROGRAM: u32 = 0;
+    // ---- String ----
+    pub const SCENARIO: u32 = 0;
+}
+
+/// Central-difference half-steps δ used by the directional derivatives, per input (the
+/// derivative w.r.t. input `k` is `(y(u + δ_k e_k) − y(u − δ_k e_k)) / (2 δ_k)`).
+pub const FD_DELTA: [f64; 6] = [1e-5, 1e-4, 1e-3, 1e-5, 1e-4, 1e-4];
+
+/// The embedded default scenario (parsed once).
+pub fn default_scenario() -> &'static Scenario {
+    static S: OnceLock<Scenario> = OnceLock::new();
+    S.get_or_init(Scenario::default_fig12)
+}
+
+/// Start values of the six drive inputs: the default scenario's programs at t = 0 (in force
+/// mode the position inputs hold the initial pose: depth `initial_depth`, roll 0).
+pub fn default_inputs() -> [f64; 6] {
+    initial_inputs(default_scenario(), 0.0)
+}
+
+/// The drive inputs a scenario prescribes at time `t`, evaluated in the scenario's own drive
+/// mode: in force mode the position inputs are the initial pose (`initial_depth`, roll 0).
+pub fn initial_inputs(s: &Scenario, t: f64) -> [f64; 6] {
+    let d = &s.drive;
+    let (depth, roll) = match d.mode {
+        DriveMode::Motion => (d.insertion.eval(t), d.roll.eval(t)),
+        DriveMode::Force => (d.initial_depth, 0.0),
+    };
+    [
+        depth,
+        roll,
+        d.thrust.eval(t),
+        d.twist.eval(t),
+        d.angulation_ud.eval(t),
+        d.angulation_lr.eval(t),
+    ]
+}
+
+/// Name of continuous state `k` (0-based FMU state index).
+pub fn state_name(k: usize) -> String {
+    if k < 3 * MAX_NODES {
+        format!("node_position[{},{}]", k / 3 + 1, k % 3 + 1)
+    } else {
+        format!("segment_roll[{}]", k - 3 * MAX_NODES + 1)
+    }
+}
+
+fn real(start: Option<f64>, unit: Option<&str>) -> VarType {
+    VarType::Real {
+        start,
+        unit: unit.map(str::to_owned),
+        min: None,
+        max: None,
+        nominal: None,
+        derivative_of: None,
+    }
+}
+
+fn bounded(start: f64, unit: Option<&str>, min: Option<f64>, max: Option<f64>) -> VarType {
+    VarType::Real {
+        start: Some(start),
+        unit: unit.map(str::to_owned),
+        min,
+        max,
+        nominal: None,
+        derivative_of: None,
+    }
+}
+
+struct Row {
+    name: String,
+    vr: u32,
+    causality: Causality,
+    variability: Variability,
+    initial: Option<Initial>,
+    ty: VarType,
+    description: String,
+    deps: Option<Vec<String>>,
+}
+
+impl Row {
+    fn spec(self) -> VarSpec {
+        VarSpec {
+            name: self.name,
+            value_reference: self.vr,
+            causality: self.causality,
+            variability: self.variability,
+            initial: self.initial,
+            ty: self.ty,
+            description: self.description,
+            dependencies: self.deps,
+        }
+    }
+}
+
+const INPUT_NAMES: [&str; 6] = [
+    "insertion_depth",
+    "roll_angle",
+    "thrust_force",
+    "twist_torque",
+    "tip_angulation_ud",
+    "tip_angulation_lr",
+];
+
+/// Names of the inputs, in value-reference order.
+pub fn input_names() -> [&'static str; 6] {
+    INPUT_NAMES
+}
+
+/// The variable table (built once).
+pub fn table() -> &'static [VarSpec] {
+    static T: OnceLock<Vec<VarSpec>> = OnceLock::new();
+    T.get_or_init(build_table)
+}
+
+fn build_table() -> Vec<VarSpec> {
+    use Causality as C;
+    use Variability as V;
+    let sc = default_scenario();
+    let u0 = default_inputs();
+    let states: Vec<String> = (0..N_STATES).map(state_name).collect();
+    let inputs: Vec<String> = INPUT_NAMES.iter().map(|s| (*s).to_owned()).collect();
+    // Outputs of the velocity problem (forces, contacts, solver): all states and all inputs.
+    let solve_deps =
+        || -> Option<Vec<String>> { Some(states.iter().chain(inputs.iter()).cloned().collect()) };
+    // Pose outputs: functions of the configuration only.
+    let pose_deps = || -> Option<Vec<String>> { Some(states.clone()) };
+    // Elastic energy also depends on the rest curvature set by the tip angulation.
+    let elastic_deps = || -> Option<Vec<String>> {
+        Some(
+            states
+                .iter()
+                .cloned()
+                .chain(["tip_angulation_ud".into(), "tip_angulation_lr".into()])
+                .collect(),
+        )
+    };
+
+    let mut rows: Vec<Row> = Vec::new();
+    let input_desc = [
+        ("m", "Commanded insertion depth (scope length beyond the anus); used in motion-driven mode (drive_mode = 1)"),
+        ("rad", "Commanded roll angle of the handle; used in motion-driven mode"),
+        ("N", "Thrust force on the handle along the insertion axis; used in force-driven mode (drive_mode = 2)"),
+        ("N.m", "Twist torque on the handle about the insertion axis; used in force-driven mode"),
+        ("rad", "Tip angulation up/down (rest curvature of the distal bending section)"),
+        ("rad", "Tip angulation left/right"),
+    ];
+    for (k, name) in INPUT_NAMES.iter().enumerate() {
+        rows.push(Row {
+            name: (*name).into(),
+            vr: vr::INPUTS[k],
+            causality: C::Input,
+            variability: V::Continuous,
+            initial: None,
+            ty: real(Some(u0[k]), Some(input_desc[k].0)),
+            description: format!(
+                "{}. Start value: the default scenario at t = 0; when not set, the loaded \
+                 scenario's value at the start time",
+                input_desc[k].1
+            ),
+            deps: None,
+        });
+    }
+
+    let c = &sc.contact;
+    let param = |name: &str, vr: u32, var: V, ty: VarType, d: &str| Row {
+        name: name.into(),
+        vr,
+        causality: C::Parameter,
+        variability: var,
+        initial: None,
+        ty,
+        description: d.into(),
+        deps: None,
+    };
+    let scen = "; not set = the loaded scenario's value";
+    rows.push(param(
+        "mu_static",
+        vr::MU_STATIC,
+        V::Tunable,
+        bounded(c.mu_static, None, Some(0.0), None),
+        &format!("Static Coulomb friction coefficient of the colon wall{scen}"),
+    ));
+    rows.push(param(
+        "mu_kinetic",
+        vr::MU_KINETIC,
+        V::Tunable,
+        bounded(c.mu_kinetic, None, Some(0.0), None),
+        &format!("Kinetic Coulomb friction coefficient (<= mu_static){scen}"),
+    ));
+    rows.push(param(
+        "wall_stiffness",
+        vr::WALL_STIFFNESS,
+        V::Tunable,
+        bounded(c.wall_stiffness, Some("N/m"), Some(0.0), None),
+        &format!("Wall spring stiffness K_d per contact point{scen}"),
+    ));
+    rows.push(param(
+        "wall_damping",
+        vr::WALL_DAMPING,
+        V::Tunable,
+        bounded(c.wall_damping, Some("N.s/m"), Some(0.0), None),
+        &format!("Wall damping D_d per contact point{scen}"),
+    ));
+    rows.push(param(
+        "internal_step",
+        vr::INTERNAL_STEP,
+        V::Fixed,
+        bounded(sc.internal_step, Some("s"), Some(1e-6), Some(0.1)),
+        &format!(
+            "Internal physics step: co-simulation splits each communication step into steps of \
+             this size (the last one shortened to land on the communication point); model \
+             exchange uses it as the step h of the quasi-static velocity problem{scen}"
+        ),
+    ));
+    rows.push(param(
+        "drive_mode",
+        vr::DRIVE_MODE,
+        V::Fixed,
+        VarType::Integer {
+            start: Some(match sc.drive.mode {
+                DriveMode::Motion => 1,
+                DriveMode::Force => 2,
+            }),
+            min: Some(1),
+            max: Some(2),
+        },
+        "Root joint drive: 1 = motion-driven (insertion_depth, roll_angle prescribed; handle \
+         force/torque are outputs), 2 = force-driven (thrust_force, twist_torque prescribed); \
+         not set = the loaded scenario's mode",
+    ));
+    rows.push(param(
+        "scenario",
+        vr::SCENARIO,
+        V::Fixed,
+        VarType::String {
+            start: Some(String::new()),
+        },
+        "Scenario TOML: a file name in the FMU's resources/ directory (e.g. \
+         motion_insertion.toml), or an absolute path; empty = the embedded default scenario",
+    ));
+    rows.push(param(
+        "use_scenario_program",
+        vr::USE_SCENARIO_PROGRAM,
+        V::Fixed,
+        VarType::Boolean { start: Some(false) },
+        "true: the drive follows the scenario's time programs and the inputs are ignored \
+         (replays `ves run`); false: the inputs drive the scope",
+    ));
+    rows.push(Row {
+        name: "node_count".into(),
+        vr: vr::NODE_COUNT,
+        causality: C::CalculatedParameter,
+        variability: V::Fixed,
+        initial: Some(Initial::Calculated),
+        ty: VarType::Integer {
+            start: None,
+            min: None,
+            max: None,
+        },
+        description: format!(
+            "Number of scope nodes of the loaded scenario (segments + 1, at most {MAX_NODES}); \
+             per-node variables beyond it read 0"
+        ),
+        deps: None,
+    });
+
+    let out = |name: &str, vr: u32, unit: Option<&str>, d: &str, deps: Option<Vec<String>>| Row {
+        name: name.into(),
+        vr,
+        causality: C::Output,
+        variability: V::Continuous,
+        initial: None,
+        ty: real(None, unit),
+        description: d.into(),
+        deps,
+    };
+    rows.push(out(
+        "handle_force",
+        vr::HANDLE_FORCE,
+        Some("N"),
+        "Axial force the hand applies to the handle (positive = pushing in)",
+        solve_deps(),
+    ));
+    rows.push(out(
+        "handle_torque",
+        vr::HANDLE_TORQUE,
+        Some("N.m"),
+        "Torque the hand applies about the insertion axis",
+        solve_deps(),
+    ));
+    rows.push(out(
+        "insertion_depth_actual",
+        vr::INSERTION_DEPTH_ACTUAL,
+        Some("m"),
+        "Actual insertion depth (scope length beyond the anus)",
+        pose_deps(),
+    ));
+    rows.push(out(
+        "roll_angle_actual",
+        vr::ROLL_ANGLE_ACTUAL,
+        Some("rad"),
+        "Actual roll angle of the handle",
+        pose_deps(),
+    ));
+    for i in 0..3 {
+        rows.push(out(
+            &format!("tip_position[{}]", i + 1),
+            vr::TIP_POSITION + i as u32,
+            Some("m"),
+            &format!(
+                "Tip position, component {} (world frame)",
+                ["x", "y", "z"][i]
+            ),
+            pose_deps(),
+        ));
+    }
+    for i in 0..3 {
+        rows.push(out(
+            &format!("tip_direction[{}]", i + 1),
+            vr::TIP_DIRECTION + i as u32,
+            None,
+            &format!(
+                "Unit tangent of the tip segment, component {}",
+                ["x", "y", "z"][i]
+            ),
+            pose_deps(),
+        ));
+    }
+    rows.push(out(
+        "contact_count",
+        vr::CONTACT_COUNT,
+        None,
+        "Number of active wall contacts (integral value; Real so that it may change between \
+         events in model exchange)",
+        solve_deps(),
+    ));
+    rows.push(out(
+        "max_contact_force",
+        vr::MAX_CONTACT_FORCE,
+        Some("N"),
+        "Largest wall contact force magnitude",
+        solve_deps(),
+    ));
+    rows.push(out(
+        "solver_iterations",
+        vr::SOLVER_ITERATIONS,
+        None,
+        "Interior-point iterations of the last step / evaluation (integral value)",
+        solve_deps(),
+    ));
+    rows.push(out(
+        "solver_status",
+        vr::SOLVER_STATUS,
+        None,
+        "Status code of the last conic solve (0 = solved, 1 = almost solved, see \
+         ves_physics::SolveStatus::code)",
+        solve_deps(),
+    ));
+    let wrench = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"];
+    for (i, w) in wrench.iter().enumerate() {
+        rows.push(out(
+            &format!("handle_wrench[{}]", i + 1),
+            vr::HANDLE_WRENCH + i as u32,
+            Some(if i < 3 { "N" } else { "N.m" }),
+            &format!("Full 6-axis wrench the hand applies to the handle: {w} (world frame)"),
+            solve_deps(),
+        ));
+    }
+    for i in 0..3 {
+        rows.push(out(
+            &format!("colon_force[{}]", i + 1),
+            vr::COLON_FORCE + i as u32,
+            Some("N"),
+            &format!(
+                "Total reactive force of the scope on the colon, component {}",
+                ["x", "y", "z"][i]
+            ),
+            solve_deps(),
+        ));
+    }
+    rows.push(out(
+        "colon_axial_force",
+        vr::COLON_AXIAL_FORCE,
+        Some("N"),
+        "Colon reactive force along the insertion axis (positive = resisting insertion)",
+        solve_deps(),
+    ));
+    rows.push(out(
+        "max_penetration",
+        vr::MAX_PENETRATION,
+        Some("m"),
+        "Largest wall penetration depth",
+        pose_deps(),
+    ));
+    rows.push(out(
+        "elastic_energy",
+        vr::ELASTIC_ENERGY,
+        Some("J"),
+        "Elastic energy of the scope (axial, bending, twist)",
+        elastic_deps(),
+    ));
+    rows.push(out(
+        "wall_energy",
+        vr::WALL_ENERGY,
+        Some("J"),
+        "Elastic energy stored in the wall springs",
+        pose_deps(),
+    ));
+    rows.push(out(
+        "dissipated_power",
+        vr::DISSIPATED_POWER,
+        Some("W"),
+        "Power dissipated by viscosity, friction and wall damping",
+        solve_deps(),
+    ));
+    rows.push(out(
+        "input_power",
+        vr::INPUT_POWER,
+        Some("W"),
+        "Mechanical power delivered through the handle",
+        solve_deps(),
+    ));
+    for i in 0..MAX_NODES {
+        rows.push(out(
+            &format!("contact_force[{}]", i + 1),
+            vr::CONTACT_FORCE + i as u32,
+            Some("N"),
+            &format!(
+                "Wall contact force magnitude on scope node {} (1 = handle; 0 beyond the \
+                 scenario's node count)",
+                i + 1
+            ),
+            solve_deps(),
+        ));
+    }
+
+    for (k, name) in states.iter().enumerate() {
+        let (unit, nominal, desc) = if k < 3 * MAX_NODES {
+            (
+                "m",
+                NOMINAL_POSITION,
+                format!(
+                    "Position of scope node {} (1 = handle), component {} (continuous state; \
+                     0 beyond the scenario's node count)",
+                    k / 3 + 1,
+                    ["x", "y", "z"][k % 3]
+                ),
+            )
+        } else {
+            (
+                "rad",
+                NOMINAL_ROLL,
+                format!(
+                    "Roll angle of scope segment {} (continuous state; 0 beyond the \
+                     scenario's segment count)",
+                    k - 3 * MAX_NODES + 1
+                ),
+            )
+        };
+        rows.push(Row {
+            name: name.clone(),
+            vr: vr::STATES + k as u32,
+            causality: C::Local,
+            variability: V::Continuous,
+            initial: Some(Initial::Calculated),
+            ty: VarType::Real {
+                start: None,
+                unit: Some(unit.into()),
+                min: None,
+                max: None,
+                nominal: Some(nominal),
+                derivative_of: None,
+            },
+            description: desc,
+            deps: None,
+        });
+    }
+    for (k, name) in states.iter().enumerate() {
+        let unit = if k < 3 * MAX_NODES { "m/s" } else { "rad/s" };
+        rows.push(Row {
+            name: format!("der({name})"),
+            vr: vr::DERIVATIVES + k as u32,
+            causality: C::Local,
+            variability: V::Continuous,
+            initial: Some(Initial::Calculated),
+            ty: VarType::Real {
+                start: None,
+                unit: Some(unit.into()),
+                min: None,
+                max: None,
+                nominal: None,
+                derivative_of: Some(vr::STATES + k as u32),
+            },
+            description: format!(
+                "Velocity from the quasi-static velocity problem (0 for padded states)"
+            ),
+            deps: solve_deps(),
+        });
+    }
+    rows.into_iter().map(Row::spec).collect()
+}
+
+fn unit(name: &str, b: BaseUnit) -> Unit {
+    Unit::new(name, b)
+}
+
+/// Model-level metadata (units, capabilities, log categories, default experiment).
+pub fn meta() -> FmuMeta {
+    let mut m = FmuMeta::new(MODEL_IDENTIFIER, MODEL_IDENTIFIER);
+    m.description = "VES virtual endoscope: a flexible endoscope inserted into a colon with \
+                     frictional wall contact (Ikuta et al.), quasi-static conic-program physics"
+        .into();
+    m.author = "VES project".into();
+    m.version = env!("CARGO_PKG_VERSION").into();
+    m.license = "MIT OR Apache-2.0".into();
+    m.generation_tool = format!("ves-endoscope-fmu {}", env!("CARGO_PKG_VERSION"));
+    m.model_exchange = Some(ModelExchangeCaps {
+        provides_directional_derivative: true,
+        ..ModelExchangeCaps::default()
+    });
+    m.co_simulation = Some(CoSimulationCaps {
+        can_handle_variable_communication_step_size: true,
+        provides_directional_derivative: true,
+        ..CoSimulationCaps::default()
+    });
+    let b = BaseUnit::default;
+    m.unit_definitions = vec![
+        unit(
+            "J",
+            BaseUnit {
+                kg: 1,
+                m: 2,
+                s: -2,
+                ..b()
+            },
+        ),
+        unit(
+            "N",
+            BaseUnit {
+                kg: 1,
+                m: 1,
+                s: -2,
+                ..b()
+            },
+        ),
+        unit(
+            "N.m",
+            BaseUnit {
+                kg: 1,
+                m: 2,
+                s: -2,
+                ..b()
+            },
+        ),
+        unit(
+            "N.s/m",
+            BaseUnit {
+                kg: 1,
+                s: -1,
+                ..b()
+            },
+        ),
+        unit(
+            "N/m",
+            BaseUnit {
+                kg: 1,
+                s: -2,
+                ..b()
+            },
+        ),
+        unit(
+            "W",
+            BaseUnit {
+                kg: 1,
+                m: 2,
+                s: -3,
+                ..b()
+            },
+        ),
+        unit("m", BaseUnit { m: 1, ..b() }),
+        unit("m/s", BaseUnit { m: 1, s: -1, ..b() }),
+        unit("rad", BaseUnit { rad: 1, ..b() }),
+        unit(
+            "rad/s",
+            BaseUnit {
+                rad: 1,
+                s: -1,
+                ..b()
+            },
+        ),
+        unit("s", BaseUnit { s: 1, ..b() }),
+    ];
+    m.log_categories = LOG_CATEGORIES
+        .iter()
+        .map(|(n, d)| LogCategory::new(*n, *d))
+        .collect();
+    m.default_experiment = Some(DefaultExperiment {
+        start_time: Some(DEFAULT_START),
+        stop_time: Some(DEFAULT_STOP),
+        tolerance: Some(DEFAULT_TOLERANCE),
+        step_size: Some(DEFAULT_STEP),
+    });
+    m
+}
+
+/// The complete model description (validated; built once).
+pub fn model_description() -> &'static ModelDescription {
+    static MD: OnceLock<ModelDescription> = OnceLock::new();
+    MD.get_or_init(|| {
+        ModelDescription::from_table(&meta(), table())
+            .unwrap_or_else(|e| panic!("VesEndoscope variable table is invalid: {e}"))
+    })
+}
+
+/// The GUID (`ModelDescription::from_table(..).guid()`), shared by XML and binary.
+pub fn guid() -> &'static str {
+    model_description().guid()
+}
+
+/// modelDescription.xml text.
+pub fn model_description_xml() -> String {
+    model_description()
+        .to_xml_string()
+        .unwrap_or_else(|e| panic!("cannot write modelDescription.xml: {e}"))
+}
+
+/// documentation/index.html text: the generated variables table plus an introduction.
+pub fn documentation_html() -> String {
+    ves_modeldescription::documentation::variables_html_titled(
+        "VesEndoscope FMU: model variables",
+        table(),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_is_valid_and_xml_round_trips() {
+        let md = model_description();
+        let xml = model_description_xml();
+        assert_eq!(ModelDescription::from_xml_str(&xml).unwrap(), *md);
+        assert_eq!(md.compute_guid().unwrap(), guid());
+        assert_eq!(md.model_structure.derivatives.len(), N_STATES);
+    }
+
+    #[test]
+    fn contract_names_exist() {
+        let names: Vec<&str> = table().iter().map(|v| v.name.as_str()).collect();
+        for n in [
+            "insertion_depth",
+            "roll_angle",
+            "thrust_force",
+            "twist_torque",
+            "tip_angulation_ud",
+            "tip_angulation_lr",
+            "drive_mode",
+            "scenario",
+            "mu_static",
+            "mu_kinetic",
+            "wall_stiffness",
+            "wall_damping",
+            "internal_step",
+            "handle_force",
+            "handle_torque",
+            "insertion_depth_actual",
+            "roll_angle_actual",
+            "tip_position[3]",
+            "tip_direction[1]",
+            "contact_count",
+            "max_contact_force",
+            "contact_force[1]",
+            "contact_force[64]",
+            "solver_iterations",
+        ] {
+            assert!(names.contains(&n), "{n} missing");
+        }
+    }
+
+    #[test]
+    fn default_inputs_follow_the_default_scenario() {
+        let u = default_inputs();
+        assert_eq!(u[0], default_scenario().drive.initial_depth);
+        assert_eq!(u[2], default_scenario().drive.thrust.eval(0.0));
+    }
+}

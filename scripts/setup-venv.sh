@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Creates (idempotently) the Python virtual environment used by the FMU tests:
+# .venv at the repository root with fmpy 0.3.32 and lxml (XSD checks).
+#   scripts/setup-venv.sh            # create or update .venv
+#   VES_VENV=/some/dir scripts/setup-venv.sh
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+venv="${VES_VENV:-$root/.venv}"
+python="${PYTHON:-python3}"
+requirements=("fmpy==0.3.32" "lxml")
+
+if [ ! -x "$venv/bin/python" ]; then
+    "$python" -m venv "$venv"
+fi
+if "$venv/bin/python" - <<'PY' 2>/dev/null
+import importlib.metadata as m, sys
+sys.exit(0 if m.version("fmpy") == "0.3.32" and m.version("lxml") else 1)
+PY
+then
+    echo "venv $venv: fmpy 0.3.32 already installed"
+else
+    "$venv/bin/python" -m pip install --quiet --disable-pip-version-check "${requirements[@]}"
+    echo "venv $venv: installed ${requirements[*]}"
+fi
