@@ -7,14 +7,14 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 venv="${VES_VENV:-$root/.venv}"
 python="${PYTHON:-python3}"
-requirements=("fmpy==0.3.32" "lxml")
+requirements=("fmpy==0.3.32" "lxml" "cvxpy" "ecos" "numpy") # cvxpy, ecos, numpy: validation solver cross-check
 
 if [ ! -x "$venv/bin/python" ]; then
     "$python" -m venv "$venv"
 fi
 if "$venv/bin/python" - <<'PY' 2>/dev/null
 import importlib.metadata as m, sys
-sys.exit(0 if m.version("fmpy") == "0.3.32" and m.version("lxml") else 1)
+sys.exit(0 if m.version("fmpy") == "0.3.32" and all(m.version(p) for p in ("lxml", "cvxpy", "ecos", "numpy")) else 1)
 PY
 then
     echo "venv $venv: fmpy 0.3.32 already installed"
