@@ -4,6 +4,7 @@
 //! (`ves-physics`) through a scenario and writes CSV.
 
 mod csv_out;
+mod fmu_cmd;
 mod run_cmd;
 mod validate_cmd;
 
@@ -40,6 +41,11 @@ enum Command {
         #[arg(long, default_value = "target/validation")]
         out: PathBuf,
     },
+    /// FMU packaging (`ves fmu build`).
+    Fmu {
+        #[command(subcommand)]
+        action: fmu_cmd::FmuAction,
+    },
     /// Scenario utilities.
     Scenario {
         #[command(subcommand)]
@@ -64,6 +70,7 @@ fn main() -> std::process::ExitCode {
             quiet,
         } => run_cmd::run(scenario.as_deref(), &out, quiet),
         Command::Validate { case, out } => validate_cmd::run(case.as_deref(), &out),
+        Command::Fmu { action } => fmu_cmd::run(action),
         Command::Scenario { action } => match action {
             ScenarioAction::Default => {
                 print!("{}", ves_physics::scenario::DEFAULT_SCENARIO_TOML);
