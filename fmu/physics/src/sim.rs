@@ -1517,6 +1517,10 @@ impl Simulation {
             .presolve_enable(false)
             .input_sparse_dropzeros(false)
             .max_iter(self.scenario.solver.max_iterations)
+            // Iterative refinement of the KKT solves costs ~30% of the solve time and is not
+            // needed at the accuracy the (Jacobi-scaled) step problem requires; the analytic
+            // and invariant tests are run with these settings.
+            .iterative_refinement_enable(false)
             .build()
             .expect("valid Clarabel settings")
     }

@@ -1,0 +1,173 @@
+//! Benchmark of one physics step.
+//!
+//! (a) the paper's 5-joint model (the embedded default scenario, mid-run, in contact);
+//! (b) a scope of 20 / 60 / 120 segments inserted 0.8 m into a tight, curved colon so that
+//!     at least half of the nodes are in contact.
+//!
+//! Besides criterion's statistics, the bench prints a summary (median step time per
+//! configuration, ratio to 20 segments, active contacts) and the number of heap
+//! allocations made by 200 steps after warm-up (counting global allocator).
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::Instant;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use ves_physics::scenario::{CentrelineSpec, RadiusSpec};
+use ves_physics::{DriveInputs, DriveMode, Program, Scenario, Simulation};
+
+struct Counting;
+static COUNT: AtomicU64 = AtomicU64::new(0);
+static ON: AtomicBool = AtomicBool::new(false);
+
+// SAFETY: forwards to the system allocator; only counts.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        if ON.load(Ordering::Relaxed) {
+            COUNT.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        if ON.load(Ordering::Relaxed) {
+            COUNT.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.realloc(p, l, n) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// The curved-colon benchmark scenario with `segments` segments.
+fn curved(segments: usize) -> Scenario {
+    let mut sc = Scenario::default_fig12();
+    sc.internal_step = 0.002;
+    sc.scope.length = 1.0;
+    sc.scope.segments = segments;
+    sc.scope.grading = 1.0;
+    sc.colon.centreline = CentrelineSpec::Spline {
+        points: vec![
+            [0.0, 0.0, 0.0],
+            [0.15, 0.0, 0.0],
+            [0.3, 0.08, 0.0],
+            [0.35, 0.22, 0.03],
+            [0.25, 0.35, 0.05],
+            [0.1, 0.4, 0.03],
+            [0.0, 0.5, 0.0],
+            [0.05, 0.65, -0.02],
+            [0.2, 0.7, 0.0],
+        ],
+    };
+    sc.colon.radius = RadiusSpec::Constant { value: 0.0085 };
+    sc.drive.mode = DriveMode::Motion;
+    sc.drive.initial_depth = 0.8;
+    sc.drive.insertion = Program::Constant { value: 0.8 };
+    sc
+}
+
+/// Builds, warms up (so the contacts are established) and returns the simulation and the
+/// held inputs.
+fn warmed(sc: &Scenario, warm: usize) -> (Simulation, DriveInputs) {
+    let mut sim = Simulation::new(sc).expect("valid bench scenario");
+    for _ in 0..warm {
+        sim.step_scripted(sc.internal_step).expect("warm-up step");
+    }
+    let inputs = sim.inputs_at(sim.time());
+    (sim, inputs)
+}
+
+fn median_step_time(sim: &mut Simulation, inp: &DriveInputs, h: f64, n: usize) -> f64 {
+    let mut t: Vec<f64> = (0..n)
+        .map(|_| {
+            let s = Instant::now();
+            sim.step(h, inp).expect("bench step");
+            s.elapsed().as_secs_f64()
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t[n / 2]
+}
+
+fn bench(c: &mut Criterion) {
+    // (a) the paper's 5-joint model, mid-run.
+    let fig12 = Scenario::default_fig12();
+    let (mut sim_a, _) = warmed(&fig12, (30.0 / fig12.internal_step) as usize);
+    let h_a = fig12.internal_step;
+    c.bench_function("step/fig12_5_joints", |b| {
+        b.iter(|| {
+            sim_a.step_scripted(h_a).expect("step");
+        })
+    });
+
+    // (b) 20 / 60 / 120 segments in a curved colon.
+    let mut sims = Vec::new();
+    for n in [20usize, 60, 120] {
+        let sc = curved(n);
+        let (sim, inp) = warmed(&sc, 300);
+        sims.push((n, sc.internal_step, sim, inp));
+    }
+    let mut group = c.benchmark_group("step/curved_colon");
+    for (n, h, sim, inp) in sims.iter_mut() {
+        group.bench_function(format!("{n}_segments"), |b| {
+            b.iter(|| {
+                sim.step(*h, inp).expect("step");
+            })
+        });
+    }
+    group.finish();
+
+    // Summary measured in one run, plus allocations after warm-up.
+    println!("\nsummary (median of 300 steps each, measured back to back):");
+    let med_a = median_step_time(&mut sim_a, &fig12.drive_inputs_default(), h_a, 300);
+    println!(
+        "  fig12 5 joints : {:8.1} us/step, {} active contacts",
+        med_a * 1e6,
+        sim_a.outputs().contact_count
+    );
+    let mut base = None;
+    for (n, h, sim, inp) in sims.iter_mut() {
+        let m = median_step_time(sim, inp, *h, 300);
+        let b0 = *base.get_or_insert((m, *n));
+        let contacts = sim.outputs().contact_count;
+        println!(
+            "  {n:4} segments  : {:8.1} us/step, ratio to 20 = {:5.2} (segment ratio {:.1}), {contacts} active contacts, {:.1} IPM iterations",
+            m * 1e6,
+            m / b0.0,
+            *n as f64 / b0.1 as f64,
+            sim.outputs().solver_iterations
+        );
+        COUNT.store(0, Ordering::SeqCst);
+        ON.store(true, Ordering::SeqCst);
+        for _ in 0..200 {
+            sim.step(*h, inp).expect("step");
+        }
+        ON.store(false, Ordering::SeqCst);
+        println!(
+            "                   heap allocations in 200 steps after warm-up: {}",
+            COUNT.load(Ordering::SeqCst)
+        );
+    }
+}
+
+trait DefaultInputs {
+    fn drive_inputs_default(&self) -> DriveInputs;
+}
+impl DefaultInputs for Scenario {
+    fn drive_inputs_default(&self) -> DriveInputs {
+        DriveInputs {
+            thrust_force: self.drive.thrust.eval(0.0),
+            ..DriveInputs::default()
+        }
+    }
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(30).measurement_time(std::time::Duration::from_secs(4));
+    targets = bench
+}
+criterion_main!(benches);
