@@ -1,0 +1,9 @@
+#!/usr/bin/env bash
+# The project's test command: installs what is missing (system packages, Python venv with
+# fmpy), then runs every test of the workspace. Idempotent.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$root"
+scripts/setup.sh
+scripts/setup-venv.sh
+cargo test --workspace --no-fail-fast "$@"
