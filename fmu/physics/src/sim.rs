@@ -304,6 +304,7 @@ pub struct Simulation {
     outputs: StepOutputs,
     stats: SolverStats,
     ext_force: Vec<V3>,
+    ext_torque: Vec<f64>,
     drive: DriveInputs,
     vhat_shift: Vec<f64>,
     step_backup: State,
@@ -404,6 +405,7 @@ impl Simulation {
             outputs: StepOutputs::default(),
             stats: SolverStats::default(),
             ext_force: vec![V3::zeros(); n_nodes],
+            ext_torque: vec![0.0; n],
             drive: DriveInputs::default(),
             model,
             tube,
@@ -630,6 +632,12 @@ impl Simulation {
     pub fn set_external_force(&mut self, node: usize, f: V3) {
         self.ext_force[node] = f;
     }
+    /// Adds an external torque about the axis of segment `seg` [N·m] (held until changed);
+    /// used by analytic validation cases.
+    pub fn set_external_torque(&mut self, seg: usize, t: f64) {
+        self.ext_torque[seg] = t;
+    }
+
     /// Contact parameters may be changed between steps (FMU tunable parameters).
     pub fn set_contact_law(
         &mut self,
@@ -986,6 +994,7 @@ impl Simulation {
             add_f(&mut self.f, i, &self.ext_force[i]);
         }
         for j in 0..n {
+            self.f[tdof(j)] += self.ext_torque[j];
             let c = sc.scope.roll_drag * m.rest_len[j];
             let inertia = if dynamic { m.seg_inertia[j] } else { 0.0 };
             self.h_nz[self.st.diag_idx[tdof(j)]] += hd * c + inertia;
@@ -1121,6 +1130,9 @@ impl Simulation {
         let mut e = el + wall + grav;
         for i in 0..self.state.x.len() {
             e -= self.ext_force[i].dot(&self.state.x[i]);
+        }
+        for j in 0..self.state.theta.len() {
+            e -= self.ext_torque[j] * self.state.theta[j];
         }
         if self.scenario.drive.mode == DriveMode::Force {
             e -= inputs.thrust_force * self.tube.axis.dot(&self.state.x[0])
