@@ -68,7 +68,12 @@ pub struct Metric {
 
 impl Metric {
     /// A checked metric (a NaN value fails unless the check is `Info`).
-    pub fn new(name: impl Into<String>, value: f64, unit: impl Into<String>, check: Check) -> Metric {
+    pub fn new(
+        name: impl Into<String>,
+        value: f64,
+        unit: impl Into<String>,
+        check: Check,
+    ) -> Metric {
         let passed = check == Check::Info || (value.is_finite() && check.accepts(value));
         Metric {
             name: name.into(),
@@ -79,15 +84,31 @@ impl Metric {
         }
     }
     /// value ≤ limit.
-    pub fn at_most(name: impl Into<String>, value: f64, unit: impl Into<String>, limit: f64) -> Metric {
+    pub fn at_most(
+        name: impl Into<String>,
+        value: f64,
+        unit: impl Into<String>,
+        limit: f64,
+    ) -> Metric {
         Metric::new(name, value, unit, Check::AtMost(limit))
     }
     /// value ≥ limit.
-    pub fn at_least(name: impl Into<String>, value: f64, unit: impl Into<String>, limit: f64) -> Metric {
+    pub fn at_least(
+        name: impl Into<String>,
+        value: f64,
+        unit: impl Into<String>,
+        limit: f64,
+    ) -> Metric {
         Metric::new(name, value, unit, Check::AtLeast(limit))
     }
     /// lo ≤ value ≤ hi.
-    pub fn between(name: impl Into<String>, value: f64, unit: impl Into<String>, lo: f64, hi: f64) -> Metric {
+    pub fn between(
+        name: impl Into<String>,
+        value: f64,
+        unit: impl Into<String>,
+        lo: f64,
+        hi: f64,
+    ) -> Metric {
         Metric::new(name, value, unit, Check::Between(lo, hi))
     }
     /// Reported only.
@@ -215,6 +236,8 @@ pub struct CaseSpec {
 
 impl fmt::Debug for CaseSpec {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.debug_struct("CaseSpec").field("name", &self.name).finish()
+        f.debug_struct("CaseSpec")
+            .field("name", &self.name)
+            .finish()
     }
 }

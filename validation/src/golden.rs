@@ -54,7 +54,12 @@ pub fn parse(text: &str) -> Result<Table> {
             .collect::<std::result::Result<_, _>>()
             .with_context(|| format!("row {}: {l:?}", k + 1))?;
         if row.len() != header.len() {
-            bail!("row {} has {} fields, header {}", k + 1, row.len(), header.len());
+            bail!(
+                "row {} has {} fields, header {}",
+                k + 1,
+                row.len(),
+                header.len()
+            );
         }
         rows.push(row);
     }
@@ -92,7 +97,13 @@ pub fn check(name: &str, new: &str, tol: impl Fn(&str) -> Tol) -> Result<f64> {
         let allowed = t.abs + t.rel * scale;
         for (k, (ra, rb)) in a.rows.iter().zip(&b.rows).enumerate() {
             let d = (ra[c] - rb[c]).abs();
-            let ratio = if allowed > 0.0 { d / allowed } else if d > 0.0 { f64::INFINITY } else { 0.0 };
+            let ratio = if allowed > 0.0 {
+                d / allowed
+            } else if d > 0.0 {
+                f64::INFINITY
+            } else {
+                0.0
+            };
             if ratio > worst.0 || ratio.is_nan() {
                 worst = (
                     ratio,

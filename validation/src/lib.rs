@@ -121,7 +121,11 @@ pub fn run_one(spec: &CaseSpec, ctx: &Ctx) -> CaseResult {
                 .cloned()
                 .or_else(|| p.downcast_ref::<&str>().map(|s| (*s).to_string()))
                 .unwrap_or_else(|| "panic".into());
-            (Status::Fail, CaseOutput::default(), Some(format!("panicked: {msg}")))
+            (
+                Status::Fail,
+                CaseOutput::default(),
+                Some(format!("panicked: {msg}")),
+            )
         }
     };
     CaseResult {
@@ -151,7 +155,12 @@ fn summary_line(r: &CaseResult) -> String {
         .map(|m| format!("{} = {} ({})", m.name, m.value_text(), m.check))
         .collect();
     if failed.is_empty() {
-        let n = r.output.metrics.iter().filter(|m| m.check != Check::Info).count();
+        let n = r
+            .output
+            .metrics
+            .iter()
+            .filter(|m| m.check != Check::Info)
+            .count();
         format!("{n} checks passed")
     } else {
         format!("failed: {}", failed.join("; "))

@@ -114,7 +114,11 @@ pub struct Panel {
 
 impl Panel {
     /// A panel with title and axis labels.
-    pub fn new(title: impl Into<String>, x_label: impl Into<String>, y_label: impl Into<String>) -> Panel {
+    pub fn new(
+        title: impl Into<String>,
+        x_label: impl Into<String>,
+        y_label: impl Into<String>,
+    ) -> Panel {
         Panel {
             title: title.into(),
             x_label: x_label.into(),
@@ -157,7 +161,13 @@ fn e<E: std::fmt::Debug>(err: E) -> anyhow::Error {
 }
 
 /// Draws the panels on a grid of `rows × cols` into a PNG of `size` pixels.
-pub fn draw_panels(path: &Path, size: (u32, u32), rows: usize, cols: usize, panels: &[Panel]) -> Result<()> {
+pub fn draw_panels(
+    path: &Path,
+    size: (u32, u32),
+    rows: usize,
+    cols: usize,
+    panels: &[Panel],
+) -> Result<()> {
     init_fonts();
     let root = BitMapBackend::new(path, size).into_drawing_area();
     root.fill(&WHITE).map_err(e)?;
@@ -176,9 +186,12 @@ where
 {
     let xlog = p.x_scale == Scale::Log;
     let ylog = p.y_scale == Scale::Log;
-    let xr = p
-        .x_range
-        .unwrap_or_else(|| data_range(p.series.iter().flat_map(|s| s.points.iter().map(|q| q.0)), xlog));
+    let xr = p.x_range.unwrap_or_else(|| {
+        data_range(
+            p.series.iter().flat_map(|s| s.points.iter().map(|q| q.0)),
+            xlog,
+        )
+    });
     let yr = p.y_range.unwrap_or_else(|| {
         data_range(
             p.series
@@ -272,10 +285,12 @@ where
                 if !s.label.is_empty() {
                     any_label = true;
                     let style = s.style;
-                    anno.label(s.label.clone()).legend(move |(x, y)| match style {
-                        Style::Points(r) => Circle::new((x + 10, y), r, c.filled()).into_dyn(),
-                        _ => PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)).into_dyn(),
-                    });
+                    anno.label(s.label.clone())
+                        .legend(move |(x, y)| match style {
+                            Style::Points(r) => Circle::new((x + 10, y), r, c.filled()).into_dyn(),
+                            _ => PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                                .into_dyn(),
+                        });
                 }
             }
             if any_label {
@@ -296,7 +311,9 @@ where
     }
     match (xlog, ylog) {
         (false, false) => body!(
-            builder.build_cartesian_2d(xr.0..xr.1, yr.0..yr.1).map_err(e)?,
+            builder
+                .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
+                .map_err(e)?,
             |x: f64| x,
             |y: f64| y
         ),

@@ -50,7 +50,12 @@ pub struct SceneStyle {
 #[must_use]
 pub fn bounds(tr: &Trace, p: Projection, w: f64, h: f64) -> ((f64, f64), (f64, f64)) {
     let (a, b) = p.axes();
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
     for k in tr.tube.colon_indices() {
         let (c, r) = (tr.tube.points[k], tr.tube.radius[k]);
         x0 = x0.min(c[a] - r);
@@ -61,7 +66,11 @@ pub fn bounds(tr: &Trace, p: Projection, w: f64, h: f64) -> ((f64, f64), (f64, f
     // The guide outside the body is shown over 5 cm only.
     let ax = tr.tube.axis;
     let c0 = tr.tube.points[tr.tube.colon_indices().next().unwrap_or(0)];
-    let g = [c0[0] - 0.05 * ax[0], c0[1] - 0.05 * ax[1], c0[2] - 0.05 * ax[2]];
+    let g = [
+        c0[0] - 0.05 * ax[0],
+        c0[1] - 0.05 * ax[1],
+        c0[2] - 0.05 * ax[2],
+    ];
     x0 = x0.min(g[a]);
     x1 = x1.max(g[a]);
     y0 = y0.min(g[b]);
@@ -182,7 +191,8 @@ where
     }
     chart
         .draw_series(DashedLineSeries::new(
-            idx.iter().map(|&k| (tr.tube.points[k][a], tr.tube.points[k][b])),
+            idx.iter()
+                .map(|&k| (tr.tube.points[k][a], tr.tube.points[k][b])),
             4,
             4,
             RGBColor(170, 170, 170).stroke_width(1),
@@ -190,7 +200,10 @@ where
         .map_err(perr)?;
     for (path, col) in paths {
         chart
-            .draw_series(LineSeries::new(path.iter().map(|n| (n[a], n[b])), col.stroke_width(2)))
+            .draw_series(LineSeries::new(
+                path.iter().map(|n| (n[a], n[b])),
+                col.stroke_width(2),
+            ))
             .map_err(perr)?;
     }
     // Scope: thick line through the nodes.
@@ -215,9 +228,15 @@ where
         if norm(*f) < 1e-4 {
             continue;
         }
-        let tip = (n[a] + style.force_scale * f[a], n[b] + style.force_scale * f[b]);
+        let tip = (
+            n[a] + style.force_scale * f[a],
+            n[b] + style.force_scale * f[b],
+        );
         chart
-            .draw_series(LineSeries::new(vec![(n[a], n[b]), tip], force_col.stroke_width(2)))
+            .draw_series(LineSeries::new(
+                vec![(n[a], n[b]), tip],
+                force_col.stroke_width(2),
+            ))
             .map_err(perr)?;
     }
     Ok(())

@@ -100,7 +100,11 @@ impl TubeGeometry {
         }
         let k = self.s.partition_point(|&x| x <= s).clamp(1, n.max(2) - 1);
         let (s0, s1) = (self.s[k - 1], self.s[k]);
-        let w = if s1 > s0 { ((s - s0) / (s1 - s0)).clamp(0.0, 1.0) } else { 0.0 };
+        let w = if s1 > s0 {
+            ((s - s0) / (s1 - s0)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
         let (a, b) = (self.points[k - 1], self.points[k]);
         (
             [

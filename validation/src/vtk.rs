@@ -123,7 +123,11 @@ pub fn colon_centreline(t: &TubeGeometry) -> PolyData {
         points: idx.iter().map(|&k| t.points[k]).collect(),
         lines: vec![(0..idx.len()).collect()],
         point_data: vec![
-            ("radius".into(), 1, idx.iter().map(|&k| t.radius[k]).collect()),
+            (
+                "radius".into(),
+                1,
+                idx.iter().map(|&k| t.radius[k]).collect(),
+            ),
             ("s".into(), 1, idx.iter().map(|&k| t.s[k]).collect()),
         ],
         ..PolyData::default()
@@ -147,15 +151,27 @@ pub fn colon_surface(t: &TubeGeometry, sides: usize, spacing: f64) -> PolyData {
     let mut radii = Vec::new();
     for (j, &k) in rings.iter().enumerate() {
         let a = if j + 1 < rings.len() { rings[j + 1] } else { k };
-        let b = if j + 1 < rings.len() { k } else { rings[j.saturating_sub(1)] };
+        let b = if j + 1 < rings.len() {
+            k
+        } else {
+            rings[j.saturating_sub(1)]
+        };
         let tan = sub(t.points[a], t.points[b]);
         let l = norm(tan).max(1e-12);
         let tan = [tan[0] / l, tan[1] / l, tan[2] / l];
         // A frame perpendicular to the tangent (kept continuous by projecting the last one).
         let d = crate::geom::dot(normal_hint, tan);
-        let mut u = [normal_hint[0] - d * tan[0], normal_hint[1] - d * tan[1], normal_hint[2] - d * tan[2]];
+        let mut u = [
+            normal_hint[0] - d * tan[0],
+            normal_hint[1] - d * tan[1],
+            normal_hint[2] - d * tan[2],
+        ];
         if norm(u) < 1e-6 {
-            u = if tan[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+            u = if tan[0].abs() < 0.9 {
+                [1.0, 0.0, 0.0]
+            } else {
+                [0.0, 1.0, 0.0]
+            };
             let d = crate::geom::dot(u, tan);
             u = [u[0] - d * tan[0], u[1] - d * tan[1], u[2] - d * tan[2]];
         }
@@ -226,8 +242,11 @@ pub fn force_frame(f: &crate::trace::Frame, scale: f64, min_force: f64) -> PolyD
         }
         let k = pd.points.len();
         pd.points.push(*x);
-        pd.points
-            .push([x[0] + scale * fo[0], x[1] + scale * fo[1], x[2] + scale * fo[2]]);
+        pd.points.push([
+            x[0] + scale * fo[0],
+            x[1] + scale * fo[1],
+            x[2] + scale * fo[2],
+        ]);
         pd.lines.push(vec![k, k + 1]);
         fv.extend_from_slice(fo);
         mag.push(m);
@@ -247,7 +266,13 @@ pub struct VtkSeries {
 }
 
 /// Writes the whole run as `dir/NAME.pvd` plus its `.vtp` files (every `stride`-th frame).
-pub fn write_series(dir: &Path, name: &str, tr: &Trace, stride: usize, force_scale: f64) -> Result<VtkSeries> {
+pub fn write_series(
+    dir: &Path,
+    name: &str,
+    tr: &Trace,
+    stride: usize,
+    force_scale: f64,
+) -> Result<VtkSeries> {
     std::fs::create_dir_all(dir)?;
     let mut vtp = Vec::new();
     let mut put = |file: String, pd: &PolyData| -> Result<String> {
@@ -256,13 +281,22 @@ pub fn write_series(dir: &Path, name: &str, tr: &Trace, stride: usize, force_sca
         Ok(file)
     };
     let colon = put(format!("{name}_colon.vtp"), &colon_centreline(&tr.tube))?;
-    let surface = put(format!("{name}_colon_surface.vtp"), &colon_surface(&tr.tube, 16, 0.01))?;
+    let surface = put(
+        format!("{name}_colon_surface.vtp"),
+        &colon_surface(&tr.tube, 16, 0.01),
+    )?;
     let mut pvd = String::from(
         "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n",
     );
     for (k, f) in tr.frames.iter().enumerate().step_by(stride.max(1)) {
-        let scope = put(format!("{name}_scope_{k:04}.vtp"), &scope_frame(f, tr.scope_radius))?;
-        let forces = put(format!("{name}_forces_{k:04}.vtp"), &force_frame(f, force_scale, 1e-6))?;
+        let scope = put(
+            format!("{name}_scope_{k:04}.vtp"),
+            &scope_frame(f, tr.scope_radius),
+        )?;
+        let forces = put(
+            format!("{name}_forces_{k:04}.vtp"),
+            &force_frame(f, force_scale, 1e-6),
+        )?;
         for (part, file) in [(0, &colon), (1, &surface), (2, &scope), (3, &forces)] {
             let _ = writeln!(
                 pvd,

@@ -144,7 +144,8 @@ pub fn analyse(tr: &Trace) -> Fig12Analysis {
 
 /// Writes the Fig. 12 series as CSV (also the golden format).
 pub fn write_series_csv(path: &std::path::Path, tr: &Trace, dt: f64) -> Result<()> {
-    let mut s = String::from("time,handle_force,colon_axial_force,insertion_depth,tip_x,tip_y,tip_z\n");
+    let mut s =
+        String::from("time,handle_force,colon_axial_force,insertion_depth,tip_x,tip_y,tip_z\n");
     let mut next = 0.0;
     for f in &tr.frames {
         if f.t + 1e-9 >= next {
@@ -176,7 +177,11 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutput> {
         25.0,
         45.0,
     ));
-    m.push(Metric::info("tip meets the bend (force > 10 % of peak)", a.t_meet, "s"));
+    m.push(Metric::info(
+        "tip meets the bend (force > 10 % of peak)",
+        a.t_meet,
+        "s",
+    ));
     m.push(Metric::info("tip has passed the bend", a.t_turn, "s"));
     m.push(Metric::at_most(
         "tip slows in the bend: slowest speed / approach speed",
@@ -245,28 +250,50 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutput> {
         .collect();
     let pos = Panel {
         vlines: marks.clone(),
-        ..Panel::new("Fig. 12(b): position of the tip", "time [s]", "position [m]")
-            .with(Series::line("tip x", tr.series(|f| f.tip[0]), PALETTE[0]))
-            .with(Series::line("tip y", tr.series(|f| f.tip[1]), PALETTE[1]))
-            .with(Series::line("tip arc length s", s_tip, PALETTE[2]))
-            .with(Series::dashed("insertion depth", tr.series(|f| f.depth), PALETTE[6]))
+        ..Panel::new(
+            "Fig. 12(b): position of the tip",
+            "time [s]",
+            "position [m]",
+        )
+        .with(Series::line("tip x", tr.series(|f| f.tip[0]), PALETTE[0]))
+        .with(Series::line("tip y", tr.series(|f| f.tip[1]), PALETTE[1]))
+        .with(Series::line("tip arc length s", s_tip, PALETTE[2]))
+        .with(Series::dashed(
+            "insertion depth",
+            tr.series(|f| f.depth),
+            PALETTE[6],
+        ))
     };
     let force = Panel {
         vlines: marks,
-        ..Panel::new("Fig. 12(c): reactive force of the colon", "time [s]", "force [N]")
-            .with(Series::line(
-                "axial reactive force (resisting insertion)",
-                tr.series(|f| f.colon_axial_force),
-                PALETTE[1],
-            ))
-            .with(Series::line(
-                "|resultant colon force|",
-                tr.series(|f| norm(f.colon_force)),
-                PALETTE[0],
-            ))
-            .with(Series::dashed("thrust", tr.series(|f| f.handle_force), PALETTE[6]))
+        ..Panel::new(
+            "Fig. 12(c): reactive force of the colon",
+            "time [s]",
+            "force [N]",
+        )
+        .with(Series::line(
+            "axial reactive force (resisting insertion)",
+            tr.series(|f| f.colon_axial_force),
+            PALETTE[1],
+        ))
+        .with(Series::line(
+            "|resultant colon force|",
+            tr.series(|f| norm(f.colon_force)),
+            PALETTE[0],
+        ))
+        .with(Series::dashed(
+            "thrust",
+            tr.series(|f| f.handle_force),
+            PALETTE[6],
+        ))
     };
-    draw_panels(&ctx.path("fig12_curves.png"), (1000, 900), 2, 1, &[pos, force])?;
+    draw_panels(
+        &ctx.path("fig12_curves.png"),
+        (1000, 900),
+        2,
+        1,
+        &[pos, force],
+    )?;
     out.plots.push("fig12_curves.png".into());
     Ok(out)
 }

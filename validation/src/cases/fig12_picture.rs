@@ -9,7 +9,9 @@ use plotters::prelude::*;
 use crate::case::{CaseOutput, Ctx, Metric};
 use crate::geom::norm;
 use crate::plot::{init_fonts, perr};
-use crate::scene::{bounds, draw_scene, force_scale, Projection, SceneStyle, CAPTION, LABEL_BOTTOM, LABEL_LEFT};
+use crate::scene::{
+    bounds, draw_scene, force_scale, Projection, SceneStyle, CAPTION, LABEL_BOTTOM, LABEL_LEFT,
+};
 
 /// Instants shown in the still pictures [s].
 pub const INSTANTS: [f64; 4] = [12.0, 25.0, 32.0, 60.0];
@@ -23,7 +25,10 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutput> {
 
     // Stills: x–y (top row) and x–z (bottom row) at the instants.
     let (cw, ch) = (420u32, 420u32);
-    let (pw, ph) = (f64::from(cw - LABEL_LEFT - 20), f64::from(ch - LABEL_BOTTOM - CAPTION));
+    let (pw, ph) = (
+        f64::from(cw - LABEL_LEFT - 20),
+        f64::from(ch - LABEL_BOTTOM - CAPTION),
+    );
     let xy = SceneStyle {
         force_scale: fs,
         circle_spacing: 0.01,
@@ -42,11 +47,27 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutput> {
         let (top, bottom) = root.split_vertically(ch);
         for (k, area) in top.split_evenly((1, n as usize)).iter().enumerate() {
             let f = tr.frame_at(INSTANTS[k]);
-            draw_scene(area, &tr, f, Projection::Xy, &xy, &format!("x–y, t = {:.0} s", f.t), &[])?;
+            draw_scene(
+                area,
+                &tr,
+                f,
+                Projection::Xy,
+                &xy,
+                &format!("x–y, t = {:.0} s", f.t),
+                &[],
+            )?;
         }
         for (k, area) in bottom.split_evenly((1, n as usize)).iter().enumerate() {
             let f = tr.frame_at(INSTANTS[k]);
-            draw_scene(area, &tr, f, Projection::Xz, &xz, &format!("x–z, t = {:.0} s", f.t), &[])?;
+            draw_scene(
+                area,
+                &tr,
+                f,
+                Projection::Xz,
+                &xz,
+                &format!("x–z, t = {:.0} s", f.t),
+                &[],
+            )?;
         }
         root.present().map_err(perr)?;
     }
@@ -108,12 +129,7 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutput> {
     // present once the scope touches the wall, and the files exist.
     let contact_frames = INSTANTS
         .iter()
-        .filter(|&&t| {
-            tr.frame_at(t)
-                .node_force
-                .iter()
-                .any(|f| norm(*f) > 1e-4)
-        })
+        .filter(|&&t| tr.frame_at(t).node_force.iter().any(|f| norm(*f) > 1e-4))
         .count();
     out.metrics.push(Metric::at_least(
         "stills with reactive-force vectors",
@@ -121,8 +137,15 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutput> {
         "",
         (INSTANTS.len() - 1) as f64,
     ));
-    let gif_bytes = std::fs::metadata(ctx.path(gif)).map(|m| m.len()).unwrap_or(0);
-    out.metrics.push(Metric::at_least("animation size", gif_bytes as f64, "bytes", 10_000.0));
+    let gif_bytes = std::fs::metadata(ctx.path(gif))
+        .map(|m| m.len())
+        .unwrap_or(0);
+    out.metrics.push(Metric::at_least(
+        "animation size",
+        gif_bytes as f64,
+        "bytes",
+        10_000.0,
+    ));
     out.metrics.push(Metric::at_least(
         "VTK files written",
         series.vtp.len() as f64,

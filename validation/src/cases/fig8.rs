@@ -17,7 +17,11 @@ fn elastic_panel(title: &str, curves: &[ElasticCurve]) -> Panel {
         let step = (c.curve.len() / 400).max(1);
         p.series.push(Series::points(
             format!("measured, k = {} N/m", c.stiffness_n_per_m),
-            c.curve.iter().step_by(step).map(|&(d, f)| (d * 1e3, f)).collect(),
+            c.curve
+                .iter()
+                .step_by(step)
+                .map(|&(d, f)| (d * 1e3, f))
+                .collect(),
             col,
         ));
         let dmax = c.curve.iter().fold(0.0f64, |m, q| m.max(q.0));
@@ -57,7 +61,12 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutput> {
     fig8::write_elastic_csv(&ctx.path("fig8_elastic_mode.csv"), &stick)?;
     fig8::write_elastic_csv(&ctx.path("fig8_elastic_mode_slip.csv"), &slip)?;
     out.files.extend(
-        ["fig8_free_mode.csv", "fig8_elastic_mode.csv", "fig8_elastic_mode_slip.csv"].map(String::from),
+        [
+            "fig8_free_mode.csv",
+            "fig8_elastic_mode.csv",
+            "fig8_elastic_mode_slip.csv",
+        ]
+        .map(String::from),
     );
 
     let m = &mut out.metrics;
@@ -73,7 +82,11 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutput> {
         "N",
         0.1,
     ));
-    m.push(Metric::info("free mode: peak hand force", free.peak_hand_force_n, "N"));
+    m.push(Metric::info(
+        "free mode: peak hand force",
+        free.peak_hand_force_n,
+        "N",
+    ));
     for c in &stick {
         let k = c.stiffness_n_per_m;
         m.push(Metric::at_most(
@@ -122,33 +135,61 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutput> {
     let fa_depth = Panel::new("Fig. 8(a) free mode: depth", "time [s]", "depth [mm]")
         .with(Series::dashed(
             "hand",
-            free.samples.iter().map(|s| (s.t_s - t0, s.hand_depth_m * 1e3)).collect(),
+            free.samples
+                .iter()
+                .map(|s| (s.t_s - t0, s.hand_depth_m * 1e3))
+                .collect(),
             PALETTE[6],
         ))
         .with(Series::line(
             "scope",
-            free.samples.iter().map(|s| (s.t_s - t0, s.scope_depth_m * 1e3)).collect(),
+            free.samples
+                .iter()
+                .map(|s| (s.t_s - t0, s.scope_depth_m * 1e3))
+                .collect(),
             PALETTE[0],
         ));
     let fa_force = Panel {
         y_range: Some((-1.0, 1.0)),
-        ..Panel::new("Fig. 8(a) free mode: reactive force", "time [s]", "force [N]")
-            .with(Series::line(
-                "hand force (true)",
-                free.samples.iter().map(|s| (s.t_s - t0, s.hand_force_n)).collect(),
-                PALETTE[1],
-            ))
-            .with(Series::line(
-                "sensor force (measured)",
-                free.samples.iter().map(|s| (s.t_s - t0, s.measured_force_n)).collect(),
-                PALETTE[2],
-            ))
+        ..Panel::new(
+            "Fig. 8(a) free mode: reactive force",
+            "time [s]",
+            "force [N]",
+        )
+        .with(Series::line(
+            "hand force (true)",
+            free.samples
+                .iter()
+                .map(|s| (s.t_s - t0, s.hand_force_n))
+                .collect(),
+            PALETTE[1],
+        ))
+        .with(Series::line(
+            "sensor force (measured)",
+            free.samples
+                .iter()
+                .map(|s| (s.t_s - t0, s.measured_force_n))
+                .collect(),
+            PALETTE[2],
+        ))
     };
-    draw_panels(&ctx.path("fig8a_free_mode.png"), (1000, 700), 2, 1, &[fa_depth, fa_force])?;
+    draw_panels(
+        &ctx.path("fig8a_free_mode.png"),
+        (1000, 700),
+        2,
+        1,
+        &[fa_depth, fa_force],
+    )?;
     out.plots.push("fig8a_free_mode.png".into());
     let fb = elastic_panel("Fig. 8(b) elastic mode, rollers stick", &stick);
     let fb_slip = elastic_panel("Fig. 8(b) elastic mode, low preload: rollers slip", &slip);
-    draw_panels(&ctx.path("fig8b_elastic_mode.png"), (1000, 900), 2, 1, &[fb, fb_slip])?;
+    draw_panels(
+        &ctx.path("fig8b_elastic_mode.png"),
+        (1000, 900),
+        2,
+        1,
+        &[fb, fb_slip],
+    )?;
     out.plots.push("fig8b_elastic_mode.png".into());
     Ok(out)
 }

@@ -1,5 +1,8 @@
 //! The case catalogue.
 
+pub mod analytic_cases;
+pub mod convergence;
+pub mod crosscheck;
 pub mod fig12;
 pub mod fig12_picture;
 pub mod fig8;
@@ -56,5 +59,37 @@ pub fn catalogue() -> Vec<CaseSpec> {
         fast: false,
         cost: 40,
         run: seed2::run,
+    },
+    CaseSpec {
+        name: "analytic",
+        title: "Analytic cases: cantilever, capstan, stick/slip, Euler buckling, straight lumen",
+        reference: "Closed forms (shared/REFERENCE.md §2): cantilever δ = FL³/(3EI), θ = FL²/(2EI); capstan \
+            T_pull/T_hold = e^(μΘ); Coulomb stick below μ_s N, sliding force μ_d N; Euler buckling of a clamped-free \
+            segment P_cr = π²EI/(4L²); straight lumen: tip advance = shaft advance, handle force = μ × normal load. \
+            Setups in validation/src/analytic.rs.",
+        scenario: Some("built in code: ves_validation::analytic::base_scenario"),
+        fast: false,
+        cost: 35,
+        run: analytic_cases::run,
+    },
+    CaseSpec {
+        name: "convergence",
+        title: "Convergence: handle force and tip path vs segment count and internal step",
+        reference: "Self-convergence between successive refinements (segments 10/20/40/80 at 1 ms; step \
+            2/1/0.5/0.25 ms at 20 segments); the report states where changes drop below 2 %.",
+        scenario: Some("validation/cases/convergence.toml"),
+        fast: false,
+        cost: 50,
+        run: convergence::run,
+    },
+    CaseSpec {
+        name: "solver_crosscheck",
+        title: "Solver cross-check: Clarabel vs cvxpy + ECOS on sampled conic programs",
+        reference: "Independent interior-point solver (ECOS through cvxpy, Python venv of scripts/setup-venv.sh) \
+            on the programs exported by Simulation::last_problem(); objective, primal and impulses within 1e-5 relative.",
+        scenario: Some("fmu/physics/scenarios/default.toml and validation/cases/convergence.toml (N = 20)"),
+        fast: false,
+        cost: 20,
+        run: crosscheck::run,
     }]
 }

@@ -10,7 +10,9 @@ use ves_physics::Scenario;
 use crate::case::{CaseOutput, Ctx, Metric};
 use crate::geom::project;
 use crate::plot::{draw_panel, init_fonts, perr, Panel, Series, PALETTE};
-use crate::scene::{bounds, draw_scene, force_scale, Projection, SceneStyle, CAPTION, LABEL_BOTTOM, LABEL_LEFT};
+use crate::scene::{
+    bounds, draw_scene, force_scale, Projection, SceneStyle, CAPTION, LABEL_BOTTOM, LABEL_LEFT,
+};
 use crate::trace::{run_scenario, Trace};
 
 /// The scenario file text (`validation/cases/seed2.toml`).
@@ -60,9 +62,17 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutput> {
     let s0 = project(&tr.tube, first.tip).s;
     let s1 = project(&tr.tube, last.tip).s;
     let advance_ratio = (s1 - s0) / (last.depth - first.depth);
-    let peak = tr.frames.iter().map(|f| f.handle_force).fold(f64::NEG_INFINITY, f64::max);
+    let peak = tr
+        .frames
+        .iter()
+        .map(|f| f.handle_force)
+        .fold(f64::NEG_INFINITY, f64::max);
     let mean = tr.frames.iter().map(|f| f.handle_force).sum::<f64>() / tr.frames.len() as f64;
-    let max_pen = tr.frames.iter().map(|f| f.max_penetration).fold(0.0, f64::max);
+    let max_pen = tr
+        .frames
+        .iter()
+        .map(|f| f.max_penetration)
+        .fold(0.0, f64::max);
     let tip_excess = tr
         .frames
         .iter()
@@ -72,8 +82,19 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutput> {
         })
         .fold(f64::NEG_INFINITY, f64::max);
     let m = &mut out.metrics;
-    m.push(Metric::between("steps (seed: 20,000 in 5 s)", tr.steps as f64, "", 20_000.0, 20_000.0));
-    m.push(Metric::at_most("solver failures", tr.stats.failures as f64, "", 0.0));
+    m.push(Metric::between(
+        "steps (seed: 20,000 in 5 s)",
+        tr.steps as f64,
+        "",
+        20_000.0,
+        20_000.0,
+    ));
+    m.push(Metric::at_most(
+        "solver failures",
+        tr.stats.failures as f64,
+        "",
+        0.0,
+    ));
     m.push(Metric::between(
         "peak push force (plausibility: REFERENCE handle forces, > 9.8 N rare)",
         peak,
@@ -95,8 +116,17 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutput> {
         "m",
         2e-3,
     ));
-    m.push(Metric::at_most("largest wall penetration", max_pen, "m", 3e-3));
-    m.push(Metric::info("colon centreline length (seed: 1.38 m)", tr.tube.colon_length(), "m"));
+    m.push(Metric::at_most(
+        "largest wall penetration",
+        max_pen,
+        "m",
+        3e-3,
+    ));
+    m.push(Metric::info(
+        "colon centreline length (seed: 1.38 m)",
+        tr.tube.colon_length(),
+        "m",
+    ));
     out.notes.push(format!(
         "Tip advanced {:.3} m along the centreline for {:.3} m of shaft; {} steps in {:.1} s wall time. \
          The seed's colon is deformable and anchored at three points; here it is rigid (the deformable colon is a later issue), \
@@ -116,8 +146,16 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutput> {
     let (left, right) = root.split_horizontally(w / 2);
     let force = Panel {
         legend_left: true,
-        ..Panel::new("Seed 2: push force at the rear end", "time [s]", "force [N]")
-        .with(Series::line("push force (handle)", tr.series(|f| f.handle_force), PALETTE[0]))
+        ..Panel::new(
+            "Seed 2: push force at the rear end",
+            "time [s]",
+            "force [N]",
+        )
+        .with(Series::line(
+            "push force (handle)",
+            tr.series(|f| f.handle_force),
+            PALETTE[0],
+        ))
         .with(Series::line(
             "colon reactive force (axial)",
             tr.series(|f| f.colon_axial_force),
