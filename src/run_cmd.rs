@@ -54,10 +54,10 @@ pub fn run(path: Option<&Path>, out: &Path, quiet: bool) -> Result<()> {
             .with_context(|| format!("step {next} failed"))?;
         let steps = runner.summary().steps;
         let out = runner.sim.outputs();
-        if steps % every == 0 || runner.done() {
+        if steps.is_multiple_of(every) || runner.done() {
             csv.row(out)?;
         }
-        if steps % 100 == 0 {
+        if steps.is_multiple_of(100) {
             pb.set_position(steps);
             pb.set_message(format!("{:.2} s", out.time));
         }

@@ -73,6 +73,9 @@
 //!
 //! [Clarabel]: https://clarabel.org
 #![forbid(unsafe_code)]
+// Index loops over nodes, DOFs and contact slots mirror the equations (several arrays share
+// one index); iterator rewrites would obscure them.
+#![allow(clippy::needless_range_loop)]
 
 pub mod colon;
 pub mod error;

@@ -103,7 +103,7 @@ impl Runner {
         sink(self.sim.outputs(), &self.sim);
         while !self.done() {
             self.step()?;
-            if self.summary.steps % every == 0 || self.done() {
+            if self.summary.steps.is_multiple_of(every) || self.done() {
                 sink(self.sim.outputs(), &self.sim);
             }
         }

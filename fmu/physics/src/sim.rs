@@ -1248,7 +1248,7 @@ impl Simulation {
         let outputs = self.outputs.clone();
         let stats = self.stats;
         let drive = self.drive;
-        let r = self.step(h, inputs).map(|o| o.clone());
+        let r = self.step(h, inputs).cloned();
         self.state = state;
         self.outputs = outputs;
         self.stats = stats;
@@ -1539,7 +1539,13 @@ impl Simulation {
 
     fn solve(&mut self) -> Result<(), StepError> {
         let t0 = Instant::now();
-        if self.solver.is_none() {
+        if let Some(s) = self.solver.as_mut() {
+            s.update_P(&self.p_nz)
+                .and_then(|()| s.update_q(&self.q))
+                .and_then(|()| s.update_A(&self.a_nz))
+                .and_then(|()| s.update_b(&self.b))
+                .map_err(|e| StepError::Setup(e.to_string()))?;
+        } else {
             let p = CscMatrix::new(
                 self.st.p_pat.m,
                 self.st.p_pat.n,
@@ -1561,13 +1567,6 @@ impl Simulation {
             let solver = DefaultSolver::new(&p, &self.q, &a, &self.b, &cones, self.settings())
                 .map_err(|e| StepError::Setup(e.to_string()))?;
             self.solver = Some(solver);
-        } else {
-            let s = self.solver.as_mut().unwrap();
-            s.update_P(&self.p_nz)
-                .and_then(|()| s.update_q(&self.q))
-                .and_then(|()| s.update_A(&self.a_nz))
-                .and_then(|()| s.update_b(&self.b))
-                .map_err(|e| StepError::Setup(e.to_string()))?;
         }
         let s = self.solver.as_mut().unwrap();
         s.solve();
