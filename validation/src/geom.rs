@@ -74,13 +74,13 @@ pub fn angle(a: [f64; 3], b: [f64; 3]) -> f64 {
 pub fn curvature(tube: &TubeGeometry) -> Vec<f64> {
     let n = tube.points.len();
     let mut k = vec![0.0; n];
-    for i in 1..n.saturating_sub(1) {
+    for (i, ki) in k.iter_mut().enumerate().take(n.saturating_sub(1)).skip(1) {
         let e0 = sub(tube.points[i], tube.points[i - 1]);
         let e1 = sub(tube.points[i + 1], tube.points[i]);
         let (l0, l1) = (norm(e0), norm(e1));
         if l0 > 0.0 && l1 > 0.0 {
             let c = dot(e0, e1) / (l0 * l1);
-            k[i] = c.clamp(-1.0, 1.0).acos() / (0.5 * (l0 + l1));
+            *ki = c.clamp(-1.0, 1.0).acos() / (0.5 * (l0 + l1));
         }
     }
     k

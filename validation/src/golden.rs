@@ -118,7 +118,7 @@ pub fn check(name: &str, new: &str, tol: impl Fn(&str) -> Tol) -> Result<f64> {
             }
         }
     }
-    if !(worst.0 <= 1.0) {
+    if worst.0.is_nan() || worst.0 > 1.0 {
         bail!(
             "golden {name} differs: {} (regenerate with VES_UPDATE_GOLDEN=1 if intended)",
             worst.1

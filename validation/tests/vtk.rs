@@ -37,10 +37,11 @@ fn check_vtp(path: &std::path::Path) -> usize {
             Event::Text(t) => {
                 if let Some(comp) = current {
                     let vals = t.xml_content(quick_xml::XmlVersion::Implicit1_0);
-                    let n = vals
+                    let parsed: Vec<f64> = vals
                         .split_whitespace()
                         .map(|v| v.parse::<f64>().unwrap())
-                        .count();
+                        .collect();
+                    let n = parsed.len();
                     assert_eq!(n, n_points * comp, "{}: array size", path.display());
                     total += 1;
                 }

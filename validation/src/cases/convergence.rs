@@ -88,6 +88,9 @@ pub fn change(coarse: &Trace, fine: &Trace) -> Change {
     }
 }
 
+/// Extracts one relative change.
+type Quantity = fn(&Change) -> f64;
+
 /// The coarsest level index from which every further change of `q` is below TOL.
 fn converged_from(changes: &[Change], q: fn(&Change) -> f64) -> Option<usize> {
     (0..changes.len()).find(|&k| changes[k..].iter().all(|c| q(c) < TOL))
@@ -178,7 +181,7 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutput> {
         ));
     }
     out.notes.push(table);
-    let quantities: [(&str, fn(&Change) -> f64); 3] = [
+    let quantities: [(&str, Quantity); 3] = [
         ("peak handle force", |c| c.peak),
         ("mean handle force", |c| c.mean),
         ("tip path", |c| c.tip),
