@@ -10,13 +10,13 @@
 //! export layer), `modelDescription.xml`, `documentation/index.html` and the GUID
 //! (`ModelDescription::from_table(..).guid()`). The contract:
 //!
-//! * inputs `insertion_depth` [m], `roll_angle` [rad] (motion-driven), `thrust_force` [N],
-//!   `twist_torque` [N.m] (force-driven), `tip_angulation_ud`, `tip_angulation_lr` [rad]. Start
+//! * inputs `insertion_depth` (m), `roll_angle` (rad) (motion-driven), `thrust_force` (N),
+//!   `twist_torque` (N.m) (force-driven), `tip_angulation_ud`, `tip_angulation_lr` (rad). Start
 //!   values: the default scenario's programs at t = 0. Inputs never set by the importer take
 //!   the *loaded* scenario's values at the start time when the simulation is built.
 //! * parameters `drive_mode` (Integer, 1 = motion, 2 = force), `scenario` (String: a file in the
 //!   FMU's `resources/`, or an absolute path; empty = embedded default), `mu_static`,
-//!   `mu_kinetic`, `wall_stiffness` [N/m], `wall_damping` [N.s/m] (tunable), `internal_step` [s],
+//!   `mu_kinetic`, `wall_stiffness` (N/m), `wall_damping` (N.s/m) (tunable), `internal_step` (s),
 //!   `use_scenario_program` (Boolean: replay the scenario's programs, ignore the inputs).
 //!   Start values are the default scenario's. A parameter the importer **sets** overrides the
 //!   loaded scenario; one it does not set keeps the scenario's value (so `scenario =
@@ -44,7 +44,9 @@
 //! step. A [`ves_physics::StepError`] (solver failure after the core's halved retries) ends
 //! the step with `fmi2Discard`, the state at the last successful internal step and
 //! `fmi2GetRealStatus(fmi2LastSuccessfulTime)` reporting its time. Outputs at a communication
-//! point are those of the last internal step.
+//! point are those of the last internal step; at the start time (no step yet) the force
+//! outputs are those of the velocity problem at the initial state, as in ME (`ves run` writes
+//! zero forces in its first row).
 //!
 //! ## Model Exchange
 //! States are the node positions and segment rolls; derivatives are the velocities of the
@@ -66,7 +68,8 @@
 //! ## Directional derivatives
 //! With respect to the six inputs, of every output and (ME) state derivative, by central
 //! finite differences `(y(u + δ e_k) − y(u − δ e_k)) / 2δ` with the per-input
-//! [`vars::FD_DELTA`] (10 µm, 0.1 mrad, 1 mN, 10 µN·m, 0.1 mrad, 0.1 mrad):
+//! [`vars::FD_DELTA`] (1 µm, 10 µrad, 0.1 mN, 1 µN·m, 10 µrad, 10 µrad; small, because with
+//! sticking wall contacts the step response is linear only over micrometres):
 //! * CS: `y` = outputs of the next internal step taken from the current state
 //!   ([`ves_physics::Simulation::probe`], side-effect free) — the local haptic stiffness
 //!   ∂handle_force/∂insertion_depth, ∂handle_torque/∂roll_angle and cross terms, equal to a

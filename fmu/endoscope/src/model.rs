@@ -1,5 +1,6 @@
 //! [`Endoscope`]: the [`FmuModel`] implementation wrapping [`ves_physics::Simulation`].
 
+use std::cell::Cell;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -57,7 +58,7 @@ impl Config {
         }
     }
 
-    /// Internal step [s].
+    /// Internal step (s).
     pub fn h(&self) -> f64 {
         self.internal_step.unwrap_or(self.base.internal_step)
     }
@@ -124,6 +125,10 @@ pub struct Endoscope {
     start_time: f64,
     initialized: bool,
     run: Option<Run>,
+    /// Set by `get_state` (which only has `&self`): rebuild the simulation from its current
+    /// state before the next solve, priming it with this `(h, inputs)` probe (see
+    /// [`Endoscope::rebuild_sim`]).
+    rebase: Cell<Option<(f64, [f64; 6])>>,
 }
 
 fn to_drive(u: &[f64; 6]) -> DriveInputs {
@@ -276,9 +281,9 @@ impl Endoscope {
             sim.set_time(self.start_time);
             // Inputs the importer did not set take the scenario's values at the start time.
             let init = vars::initial_inputs(&self.cfg.base, self.start_time);
-            for k in 0..6 {
-                if !self.inputs_set[k] {
-                    self.inputs[k] = init[k];
+            for ((u, set), init) in self.inputs.iter_mut().zip(self.inputs_set).zip(init) {
+                if !set {
+                    *u = init;
                 }
             }
             let n_phys = sim.n_states();
@@ -301,6 +306,58 @@ impl Endoscope {
             }
         }
         Ok(self.run.as_mut().expect("just built"))
+    }
+
+    /// Replaces the simulation by a fresh one in the same [`State`], primed with one
+    /// side-effect-free probe step `prime = (h, inputs)`.
+    ///
+    /// The conic solver object of a [`Simulation`] carries history that [`State`] does not
+    /// hold: Clarabel computes its equilibration scaling from the problem it is created with
+    /// and applies it to every later update (and the core remembers the previous step's drive
+    /// inputs for its halved retries). Restoring a state into an old or new simulation would
+    /// therefore differ from the original continuation at the solver-tolerance level. So a
+    /// snapshot point is made canonical: after `fmi2GetFMUstate` the run continues on a fresh
+    /// simulation built from the snapshot state whose solver is created by a probe of the
+    /// next internal step with the snapshot's inputs, and `fmi2SetFMUstate` does exactly the
+    /// same. Both continuations are then the same computation, bit for bit (a run that never
+    /// takes a snapshot is unaffected).
+    fn rebuild_sim(&mut self, state: State, prime: (f64, [f64; 6])) -> Result<(), ModelError> {
+        let sc = self.cfg.effective();
+        let mut sim =
+            Simulation::new(&sc).map_err(|e| ModelError::error(format!("scenario: {e}")))?;
+        sim.set_state(state)
+            .map_err(|e| ModelError::error(format!("FMU state: {e}")))?;
+        // A failing probe leaves no solver; the next real step reports the failure.
+        let _ = sim.probe(prime.0, &to_drive(&prime.1));
+        if let Some(run) = &mut self.run {
+            run.sim = sim;
+            run.me_valid = false;
+        }
+        self.rebase.set(None);
+        Ok(())
+    }
+
+    /// `(h, inputs)` of the next internal step from the current state (the priming probe of
+    /// [`Endoscope::rebuild_sim`]).
+    fn prime(&self) -> Option<(f64, [f64; 6])> {
+        let run = self.run.as_ref()?;
+        let (h_next, t_next) = self.next_internal(run);
+        let t = match self.kind {
+            FmuKind::CoSimulation => t_next,
+            FmuKind::ModelExchange => run.sim.time(),
+        };
+        Some((h_next, from_drive(&self.inputs_at(&run.sim, t))))
+    }
+
+    /// See [`Endoscope::rebuild_sim`]: called before every solve.
+    fn rebase_if_pending(&mut self) -> Result<(), ModelError> {
+        if let Some(prime) = self.rebase.take() {
+            if let Some(run) = &self.run {
+                let state = run.sim.state().clone();
+                self.rebuild_sim(state, prime)?;
+            }
+        }
+        Ok(())
     }
 
     fn invalidate_run(&mut self) {
@@ -326,10 +383,11 @@ impl Endoscope {
     fn ensure_me_eval(&mut self) -> Result<(), ModelError> {
         let h = self.cfg.h();
         self.ensure_run()?;
-        let run = self.run.as_ref().expect("built");
-        if run.me_valid {
+        if self.run.as_ref().expect("built").me_valid {
             return Ok(());
         }
+        self.rebase_if_pending()?;
+        let run = self.run.as_ref().expect("built");
         let inputs = self.inputs_at(&run.sim, run.sim.time());
         let run = self.run.as_mut().expect("built");
         run.sim
@@ -338,6 +396,33 @@ impl Endoscope {
         run.out = run.sim.outputs().clone();
         run.me_valid = true;
         Ok(())
+    }
+
+    /// CS outputs at the start time: no step has been taken yet, so the force outputs come
+    /// from the velocity problem at the initial state (as in ME), evaluated on a throwaway
+    /// simulation so that the run itself is not touched (its solver is created by its first
+    /// step, exactly as in `ves run`, whose first CSV row has zero forces instead).
+    fn initial_cs_outputs(&mut self) {
+        let h = self.cfg.h();
+        let sc = self.cfg.effective();
+        let run = self.run.as_ref().expect("built");
+        let inputs = self.inputs_at(&run.sim, run.sim.time());
+        let state = run.sim.state().clone();
+        let eval = Simulation::new(&sc)
+            .map_err(|e| e.to_string())
+            .and_then(|mut tmp| {
+                tmp.set_state(state).map_err(|e| e.to_string())?;
+                let mut dx = vec![0.0; tmp.n_states()];
+                tmp.derivatives(h, &inputs, &mut dx)
+                    .map_err(|e| e.to_string())?;
+                Ok(tmp.outputs().clone())
+            });
+        match eval {
+            Ok(o) => self.run.as_mut().expect("built").out = o,
+            Err(e) => self.log.warning(&format!(
+                "initial force outputs not available (reported as 0): {e}"
+            )),
+        }
     }
 
     /// Outputs current for a get: ME evaluates lazily, CS reports the last step.
@@ -522,6 +607,7 @@ impl FmuModel for Endoscope {
             start_time: 0.0,
             initialized: false,
             run: None,
+            rebase: Cell::new(None),
         })
     }
 
@@ -548,6 +634,9 @@ impl FmuModel for Endoscope {
         self.ensure_run()?;
         self.initialized = true;
         self.invalidate_me();
+        if self.kind == FmuKind::CoSimulation {
+            self.initial_cs_outputs();
+        }
         Ok(())
     }
 
@@ -675,6 +764,7 @@ impl FmuModel for Endoscope {
     fn do_step(&mut self, t: f64, h_comm: f64) -> Result<StepResult, ModelError> {
         let h = self.cfg.h();
         self.ensure_run()?;
+        self.rebase_if_pending()?;
         let t_end = t + h_comm;
         let tol = GRID_EPS * h;
         let mut steps = 0u32;
@@ -814,6 +904,8 @@ impl FmuModel for Endoscope {
     // ---- FMU state ----
 
     fn get_state(&self) -> Snapshot {
+        // Continue on a fresh simulation from this point (see `rebuild_sim`).
+        self.rebase.set(self.prime());
         Snapshot {
             config: self.cfg.clone(),
             inputs: self.inputs,
@@ -830,28 +922,31 @@ impl FmuModel for Endoscope {
     }
 
     fn set_state(&mut self, s: &Snapshot) -> Result<(), ModelError> {
-        let same_sim = self.run.is_some() && self.cfg.effective() == s.config.effective();
         self.cfg = s.config.clone();
         self.inputs = s.inputs;
         self.inputs_set = s.inputs_set;
         self.start_time = s.start_time;
+        self.rebase.set(None);
         match &s.run {
             None => self.run = None,
             Some(rs) => {
-                if !same_sim {
-                    self.run = None;
-                    // Builds from the snapshot's config; the inputs are restored below.
-                    self.ensure_run()?;
-                    self.inputs = s.inputs;
+                // Builds from the snapshot's config (this may reset unset inputs: restore
+                // them), then a fresh primed simulation in the snapshot state, exactly as
+                // `get_state` arranged for the original continuation.
+                self.run = None;
+                self.ensure_run()?;
+                self.inputs = s.inputs;
+                {
+                    let run = self.run.as_mut().expect("built");
+                    run.t_start = rs.t_start;
+                    run.k = rs.k;
+                    run.out = rs.out.clone();
+                    run.sim
+                        .set_state(rs.state.clone())
+                        .map_err(|e| ModelError::error(format!("FMU state: {e}")))?;
                 }
-                let run = self.run.as_mut().expect("built");
-                run.sim
-                    .set_state(rs.state.clone())
-                    .map_err(|e| ModelError::error(format!("FMU state: {e}")))?;
-                run.out = rs.out.clone();
-                run.t_start = rs.t_start;
-                run.k = rs.k;
-                run.me_valid = false;
+                let prime = self.prime().expect("run exists");
+                self.rebuild_sim(rs.state.clone(), prime)?;
             }
         }
         self.initialized = s.initialized;
@@ -923,6 +1018,7 @@ impl FmuModel for Endoscope {
             return Ok(());
         }
         self.ensure_run()?;
+        self.rebase_if_pending()?;
         if self.kind == FmuKind::ModelExchange {
             // Make sure the nominal evaluation exists (and is restored afterwards).
             self.ensure_me_eval()?;

@@ -39,9 +39,9 @@ pub const MAX_SEGMENTS: usize = MAX_NODES - 1;
 /// Number of continuous states declared (3 per node plus one roll per segment).
 pub const N_STATES: usize = 3 * MAX_NODES + MAX_SEGMENTS;
 
-/// Nominal value of a node coordinate state [m].
+/// Nominal value of a node coordinate state (m).
 pub const NOMINAL_POSITION: f64 = 0.1;
-/// Nominal value of a segment roll state [rad].
+/// Nominal value of a segment roll state (rad).
 pub const NOMINAL_ROLL: f64 = 1.0;
 
 /// Default experiment: the first 10 s of the default scenario (free insertion, then the
@@ -112,8 +112,17 @@ pub mod vr {
 }
 
 /// Central-difference half-steps δ used by the directional derivatives, per input (the
-/// derivative w.r.t. input `k` is `(y(u + δ_k e_k) − y(u − δ_k e_k)) / (2 δ_k)`).
-pub const FD_DELTA: [f64; 6] = [1e-5, 1e-4, 1e-3, 1e-5, 1e-4, 1e-4];
+/// derivative w.r.t. input `k` is `(y(u + δ_k e_k) − y(u − δ_k e_k)) / (2 δ_k)`):
+/// 1 µm, 10 µrad, 0.1 mN, 1 µN·m, 10 µrad, 10 µrad.
+///
+/// They are small on purpose: with the wall contacts sticking, the step response is only
+/// linear over a few micrometres (a larger push starts the contacts slipping and the secant
+/// stiffness drops — in the motion-driven example at 7 s the central difference falls from
+/// 26.7 kN/m at δ ≤ 1 µm to 25.6 kN/m at 10 µm and 20.4 kN/m at 1 mm), while the contact
+/// solver resolves forces to ~1e-6 relative (its result depends at that level on the
+/// solver's history, see `model::Endoscope::rebuild_sim`), which at 1 µm is ~0.1% of the
+/// difference.
+pub const FD_DELTA: [f64; 6] = [1e-6, 1e-5, 1e-4, 1e-6, 1e-5, 1e-5];
 
 /// The embedded default scenario (parsed once).
 pub fn default_scenario() -> &'static Scenario {
@@ -601,9 +610,8 @@ fn build_table() -> Vec<VarSpec> {
                 nominal: None,
                 derivative_of: Some(vr::STATES + k as u32),
             },
-            description: format!(
-                "Velocity from the quasi-static velocity problem (0 for padded states)"
-            ),
+            description: "Velocity from the quasi-static velocity problem (0 for padded states)"
+                .into(),
             deps: solve_deps(),
         });
     }

@@ -1,0 +1,652 @@
+//! End-to-end tests of the packaged `VesEndoscope.fmu`, loaded through the `fmi` crate's
+//! importer (the binary is built and packaged by the harness, see `common`).
+
+mod common;
+
+use std::ffi::CString;
+
+use common::*;
+use fmi::fmi2::instance::{CoSimulation, Common, ModelExchange};
+use fmi::fmi2::Fmi2Error;
+use fmi::traits::{FmiImport, FmiInstance, FmiStatus};
+use fmi::EventFlags;
+use ves_physics::{Runner, Scenario};
+
+const H: f64 = 0.1;
+
+/// CS outputs at communication points on the internal-step grid equal a `Runner` of the same
+/// scenario bit for bit.
+#[test]
+fn cs_matches_the_physics_runner_bit_for_bit() {
+    let mut inst = cs("cs_runner");
+    init(&mut inst, 0.0, Some(3.0));
+    let sc = Scenario::default_fig12();
+    let mut runner = Runner::new(&sc).unwrap();
+    let every = (H / sc.internal_step).round() as u64;
+    let mut t = 0.0;
+    for i in 1..=20 {
+        let next = i as f64 * H;
+        inst.do_step(t, next - t, true).expect("doStep");
+        t = next;
+        for _ in 0..every {
+            runner.step().unwrap();
+        }
+        let o = runner.sim.outputs();
+        let fmu = [
+            get1(&mut inst, vr::HANDLE_FORCE),
+            get1(&mut inst, vr::INSERTION_DEPTH_ACTUAL),
+            get1(&mut inst, vr::TIP_POSITION),
+            get1(&mut inst, vr::TIP_POSITION + 1),
+            get1(&mut inst, vr::COLON_AXIAL_FORCE),
+        ];
+        let phys = [
+            o.handle_force,
+            o.insertion_depth,
+            o.tip_position.x,
+            o.tip_position.y,
+            o.colon_axial_force,
+        ];
+        assert!(
+            same_bits(&fmu, &phys),
+            "t = {t}: FMU {fmu:?} vs runner {phys:?}"
+        );
+    }
+}
+
+/// Variable communication steps off the grid land exactly and stay close to the grid run.
+#[test]
+fn cs_variable_communication_steps() {
+    let mut a = cs("cs_var_a");
+    let mut b = cs("cs_var_b");
+    init(&mut a, 0.0, None);
+    init(&mut b, 0.0, None);
+    a.do_step(0.0, 1.0, true).unwrap();
+    let mut t = 0.0;
+    for h in [0.0123, 0.3, 0.1877, 0.25, 0.25] {
+        b.do_step(t, h, true).unwrap();
+        t += h;
+    }
+    assert!((t - 1.0).abs() < 1e-12);
+    let (da, db) = (
+        get1(&mut a, vr::INSERTION_DEPTH_ACTUAL),
+        get1(&mut b, vr::INSERTION_DEPTH_ACTUAL),
+    );
+    assert!((da - db).abs() < 1e-4, "{da} vs {db}");
+}
+
+/// ME: explicit Euler with the internal step on the ME derivatives reproduces CS (the CS
+/// step integrates the same velocity problem), and the ME interface behaves.
+#[test]
+fn me_run_agrees_with_cs() {
+    let mut m = me("me_run");
+    init(&mut m, 0.0, None);
+    let mut flags = EventFlags::default();
+    m.new_discrete_states(&mut flags).unwrap();
+    m.enter_continuous_time_mode().unwrap();
+    let n = vars::N_STATES;
+    let mut x = vec![0.0; n];
+    let mut dx = vec![0.0; n];
+    let mut nom = vec![0.0; n];
+    m.get_nominals_of_continuous_states(&mut nom).unwrap();
+    assert!(nom.iter().all(|v| *v > 0.0));
+    m.get_continuous_states(&mut x).unwrap();
+    let h = 0.005;
+    let mut t = 0.0;
+    for _ in 0..200 {
+        m.get_derivatives(&mut dx).unwrap();
+        let nn = vars::default_scenario().scope.segments + 1;
+        assert!(
+            dx[3 * nn..3 * vars::MAX_NODES].iter().all(|v| *v == 0.0),
+            "padding"
+        );
+        for (xi, di) in x.iter_mut().zip(&dx) {
+            *xi += h * di;
+        }
+        t += h;
+        m.set_time(t).unwrap();
+        m.set_continuous_states(&x).unwrap();
+        let (mut ev, mut term) = (false, false);
+        m.completed_integrator_step(true, &mut ev, &mut term)
+            .unwrap();
+        assert!(!ev && !term);
+    }
+    let me_depth = get1(&mut m, vr::INSERTION_DEPTH_ACTUAL);
+    let me_tip = get1(&mut m, vr::TIP_POSITION + 1);
+
+    let mut c = cs("me_run_cs");
+    init(&mut c, 0.0, None);
+    c.do_step(0.0, 1.0, true).unwrap();
+    let cs_depth = get1(&mut c, vr::INSERTION_DEPTH_ACTUAL);
+    let cs_tip = get1(&mut c, vr::TIP_POSITION + 1);
+    assert!(
+        (me_depth - cs_depth).abs() < 1e-6 * cs_depth.abs().max(1e-3),
+        "{me_depth} vs {cs_depth}"
+    );
+    assert!((me_tip - cs_tip).abs() < 1e-6, "{me_tip} vs {cs_tip}");
+    assert!(me_depth > vars::default_scenario().drive.initial_depth);
+
+    // CS functions are not part of this interface.
+    assert!(m.set_real(&[vr::THRUST_FORCE], &[f64::NAN]).is_err());
+}
+
+/// Two instances stepping in parallel threads give identical results.
+#[test]
+fn parallel_instances_are_independent_and_identical() {
+    let run = |name: &'static str| {
+        std::thread::spawn(move || {
+            let mut inst = cs(name);
+            inst.set_integer(&[vr::DRIVE_MODE], &[1]).unwrap();
+            inst.set_boolean(&[vr::USE_SCENARIO_PROGRAM], &[1]).unwrap();
+            set_scenario(&mut inst, "motion_insertion.toml");
+            init(&mut inst, 0.0, None);
+            let mut rec = Vec::new();
+            for i in 0..15 {
+                inst.do_step(i as f64 * 0.1, 0.1, true).unwrap();
+                rec.extend(get_outputs(&mut inst));
+            }
+            rec
+        })
+    };
+    let a = run("par_a");
+    let b = run("par_b");
+    let (a, b) = (a.join().unwrap(), b.join().unwrap());
+    assert!(same_bits(&a, &b));
+}
+
+fn step_record<I: CoSimulation + Common>(inst: &mut I, t0: f64, n: usize) -> Vec<f64> {
+    let mut rec = Vec::new();
+    for i in 0..n {
+        let t = t0 + i as f64 * H;
+        inst.do_step(t, H, true).unwrap();
+        rec.extend(get_outputs(inst));
+    }
+    rec
+}
+
+/// Get/set and serialize/deserialize FMU state: rolling back and re-stepping reproduces the
+/// outputs bit for bit, also in a fresh instance.
+#[test]
+fn fmu_state_rollback_is_bit_exact() {
+    let mut inst = cs("state_a");
+    set_scenario(&mut inst, "motion_insertion.toml");
+    inst.set_boolean(&[vr::USE_SCENARIO_PROGRAM], &[1]).unwrap();
+    init(&mut inst, 0.0, None);
+    step_record(&mut inst, 0.0, 45); // into wall contact
+    assert!(get1(&mut inst, vr::CONTACT_COUNT) >= 1.0);
+    let s = inst.get_fmu_state().unwrap();
+    let before = get_outputs(&mut inst);
+    let first = step_record(&mut inst, 4.5, 10);
+    inst.set_fmu_state(&s).ok().unwrap();
+    assert!(same_bits(&before, &get_outputs(&mut inst)));
+    let again = step_record(&mut inst, 4.5, 10);
+    assert!(same_bits(&first, &again), "rollback re-step differs");
+
+    let bytes = inst.serialize_fmu_state(&s).unwrap();
+    let mut other = cs("state_b");
+    init(&mut other, 0.0, None); // default scenario: the state carries its own
+    let s2 = other.deserialize_fmu_state(&bytes).unwrap();
+    other.set_fmu_state(&s2).ok().unwrap();
+    let third = step_record(&mut other, 4.5, 10);
+    assert!(same_bits(&first, &third), "deserialized re-step differs");
+
+    // Corrupted / foreign bytes are refused with an error.
+    let mut bad = bytes.clone();
+    bad.truncate(bytes.len() - 3);
+    assert!(other.deserialize_fmu_state(&bad).is_err());
+    let mut bad = bytes.clone();
+    let last = bad.len() - 1;
+    bad[last] ^= 0x5a;
+    assert!(other.deserialize_fmu_state(&bad).is_err());
+    let mut bad = bytes;
+    bad[4] = 0x7f; // layer format version
+    assert!(other.deserialize_fmu_state(&bad).is_err());
+    assert!(messages("state_b")
+        .iter()
+        .any(|m| m.contains("version") || m.contains("bytes")));
+}
+
+/// ME FMU state round trip (states, derivatives and outputs restored).
+#[test]
+fn me_fmu_state_round_trip() {
+    let mut m = me("me_state");
+    init(&mut m, 0.0, None);
+    let mut flags = EventFlags::default();
+    m.new_discrete_states(&mut flags).unwrap();
+    m.enter_continuous_time_mode().unwrap();
+    let n = vars::N_STATES;
+    let (mut x, mut dx) = (vec![0.0; n], vec![0.0; n]);
+    m.get_continuous_states(&mut x).unwrap();
+    let s = m.get_fmu_state().unwrap();
+    let bytes = m.serialize_fmu_state(&s).unwrap();
+    m.get_derivatives(&mut dx).unwrap();
+    let mut y = x.clone();
+    y[0] += 0.01;
+    m.set_continuous_states(&y).unwrap();
+    let mut dy = vec![0.0; n];
+    m.get_derivatives(&mut dy).unwrap();
+    let s2 = m.deserialize_fmu_state(&bytes).unwrap();
+    m.set_fmu_state(&s2).ok().unwrap();
+    let (mut x2, mut dx2) = (vec![0.0; n], vec![0.0; n]);
+    m.get_continuous_states(&mut x2).unwrap();
+    m.get_derivatives(&mut dx2).unwrap();
+    assert!(same_bits(&x, &x2));
+    assert!(same_bits(&dx, &dx2));
+}
+
+/// fmi2Reset returns to start values; a second run equals the first.
+#[test]
+fn reset_restarts_from_start_values() {
+    let mut inst = cs("reset");
+    inst.set_real(&[vr::MU_STATIC], &[0.5]).unwrap();
+    init(&mut inst, 0.0, None);
+    let first = step_record(&mut inst, 0.0, 5);
+    FmiInstance::reset(&mut inst).unwrap();
+    let mut v = [0.0];
+    // Parameters are back at their start values (readable again after initialization).
+    init(&mut inst, 0.0, None);
+    inst.get_real(&[vr::MU_STATIC], &mut v).unwrap();
+    assert_eq!(v[0], vars::default_scenario().contact.mu_static);
+    let second = step_record(&mut inst, 0.0, 5);
+    let mut fresh = cs("reset_fresh");
+    init(&mut fresh, 0.0, None);
+    let third = step_record(&mut fresh, 0.0, 5);
+    assert!(same_bits(&second, &third));
+    assert_eq!(first.len(), second.len());
+}
+
+/// A wrong GUID gives NULL (and a logged reason); fmi2FreeInstance(NULL) is a no-op.
+#[test]
+fn wrong_guid_gives_null() {
+    let imp = shared_import();
+    let binding = imp.binding(vars::MODEL_IDENTIFIER).unwrap();
+    let callbacks = Box::new(fmi::fmi2::CallbackFunctions::default());
+    let name = CString::new("wrong_guid").unwrap();
+    let guid = CString::new("{00000000-0000-8000-8000-000000000000}").unwrap();
+    let res = CString::new(imp.canonical_resource_path_string()).unwrap();
+    // SAFETY: arguments are valid NUL-terminated strings and a valid callbacks struct that
+    // outlives the call.
+    let c = unsafe {
+        binding.fmi2Instantiate(
+            name.as_ptr(),
+            fmi::fmi2::binding::fmi2Type_fmi2CoSimulation,
+            guid.as_ptr(),
+            res.as_ptr(),
+            &*callbacks as *const _ as _,
+            0,
+            1,
+        )
+    };
+    assert!(c.is_null());
+    assert!(messages("wrong_guid")
+        .iter()
+        .any(|m| m.contains("GUID mismatch")));
+    // SAFETY: NULL is explicitly allowed.
+    unsafe { binding.fmi2FreeInstance(std::ptr::null_mut()) };
+    // The right GUID works with the same binding.
+    let guid = CString::new(vars::guid()).unwrap();
+    // SAFETY: as above.
+    let c = unsafe {
+        binding.fmi2Instantiate(
+            name.as_ptr(),
+            fmi::fmi2::binding::fmi2Type_fmi2CoSimulation,
+            guid.as_ptr(),
+            res.as_ptr(),
+            &*callbacks as *const _ as _,
+            0,
+            1,
+        )
+    };
+    assert!(!c.is_null());
+    // SAFETY: c came from fmi2Instantiate of this binding.
+    unsafe { binding.fmi2FreeInstance(c) };
+}
+
+/// Illegal call sequences return fmi2Error with the standard message.
+#[test]
+fn illegal_call_sequences_are_errors() {
+    let inst = cs("illegal_1");
+    assert!(matches!(
+        inst.do_step(0.0, 0.1, true),
+        Err(Fmi2Error::Error)
+    ));
+    assert!(messages("illegal_1")
+        .iter()
+        .any(|m| m.contains("illegal call sequence: fmi2DoStep in state Instantiated")));
+
+    let mut inst = cs("illegal_2");
+    assert!(matches!(
+        FmiInstance::exit_initialization_mode(&mut inst),
+        Err(Fmi2Error::Error)
+    ));
+
+    let mut inst = cs("illegal_3");
+    init(&mut inst, 0.0, Some(1.0));
+    // Fixed parameters cannot change after initialization.
+    assert!(inst.set_integer(&[vr::DRIVE_MODE], &[1]).is_err());
+
+    let mut inst = cs("illegal_4");
+    init(&mut inst, 0.0, Some(1.0));
+    // Past the stop time.
+    assert!(matches!(
+        inst.do_step(0.0, 2.0, true),
+        Err(Fmi2Error::Error)
+    ));
+
+    let mut m = me("illegal_5");
+    init(&mut m, 0.0, None);
+    // Continuous states can only be set in Continuous-Time Mode.
+    let x = vec![0.0; vars::N_STATES];
+    assert!(m.set_continuous_states(&x).is_err());
+}
+
+/// NaN inputs and out-of-range parameters are errors with a logged reason, no crash; the
+/// instance is usable again after fmi2Reset.
+#[test]
+fn nan_input_and_bad_parameters_are_errors() {
+    let mut inst = cs("nan");
+    init(&mut inst, 0.0, None);
+    inst.do_step(0.0, 0.1, true).unwrap();
+    assert!(matches!(
+        inst.set_real(&[vr::THRUST_FORCE], &[f64::NAN]),
+        Err(Fmi2Error::Error)
+    ));
+    assert!(messages("nan").iter().any(|m| m.contains("not finite")));
+    FmiInstance::reset(&mut inst).unwrap();
+    init(&mut inst, 0.0, None);
+    inst.do_step(0.0, 0.1, true).unwrap();
+    assert!(get1(&mut inst, vr::INSERTION_DEPTH_ACTUAL).is_finite());
+
+    let mut inst = cs("bad_param");
+    assert!(inst.set_real(&[vr::MU_STATIC], &[-1.0]).is_err());
+    let mut inst = cs("bad_param_2");
+    assert!(inst
+        .set_real(&[vr::INTERNAL_STEP], &[f64::INFINITY])
+        .is_err());
+    let mut inst = cs("bad_param_3");
+    inst.set_real(&[vr::MU_KINETIC], &[0.9]).unwrap(); // > mu_static
+    FmiInstance::enter_initialization_mode(&mut inst, None, 0.0, None).unwrap();
+    assert!(matches!(
+        FmiInstance::exit_initialization_mode(&mut inst),
+        Err(Fmi2Error::Error)
+    ));
+    assert!(messages("bad_param_3")
+        .iter()
+        .any(|m| m.contains("mu_kinetic")));
+}
+
+/// Bad scenario names / files are fmi2Error with the scenario error logged; an absolute path
+/// works; drive_mode overrides the scenario's mode.
+#[test]
+fn scenario_parameter() {
+    let mut inst = cs("scen_missing");
+    let r = inst.set_string(&[vr::SCENARIO], &[CString::new("nope.toml").unwrap()]);
+    assert!(r.is_err());
+    assert!(messages("scen_missing")
+        .iter()
+        .any(|m| m.contains("nope.toml") && m.contains("cannot read")));
+
+    let dir = std::env::temp_dir().join(format!("ves-fmu-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "duration = -1\n").unwrap();
+    let mut inst = cs("scen_bad");
+    let r = inst.set_string(
+        &[vr::SCENARIO],
+        &[CString::new(bad.to_str().unwrap()).unwrap()],
+    );
+    assert!(r.is_err());
+    assert!(messages("scen_bad").iter().any(|m| m.contains("bad.toml")));
+
+    let good = dir.join("good.toml");
+    std::fs::write(&good, ves_endoscope_fmu::package::EXAMPLE_SCENARIOS[0].1).unwrap();
+    let mut inst = cs("scen_abs");
+    set_scenario(&mut inst, good.to_str().unwrap());
+    init(&mut inst, 0.0, None);
+    let mut m = [0];
+    inst.get_integer(&[vr::DRIVE_MODE], &mut m).unwrap();
+    assert_eq!(m[0], 1, "the motion scenario's own mode");
+    inst.get_integer(&[vr::NODE_COUNT], &mut m).unwrap();
+    assert_eq!(m[0] as usize, vars::default_scenario().scope.segments + 1);
+
+    // drive_mode = 2 overrides the motion scenario: the thrust input drives.
+    let mut inst = cs("scen_override");
+    set_scenario(&mut inst, "motion_insertion.toml");
+    inst.set_integer(&[vr::DRIVE_MODE], &[2]).unwrap();
+    inst.set_real(&[vr::THRUST_FORCE], &[0.0]).unwrap();
+    init(&mut inst, 0.0, None);
+    let d0 = get1(&mut inst, vr::INSERTION_DEPTH_ACTUAL);
+    inst.do_step(0.0, 0.5, true).unwrap();
+    let d1 = get1(&mut inst, vr::INSERTION_DEPTH_ACTUAL);
+    assert!((d1 - d0).abs() < 1e-4, "no thrust, no motion: {d0} -> {d1}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// An unrecoverable solver failure is fmi2Discard with lastSuccessfulTime.
+#[test]
+fn solver_failure_is_discard() {
+    let dir = std::env::temp_dir().join(format!("ves-fmu-discard-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join("one_iteration.toml");
+    let text = format!(
+        "{}\n[solver]\nmax_iterations = 1\n",
+        ves_physics::scenario::DEFAULT_SCENARIO_TOML
+            .split("[solver]")
+            .next()
+            .unwrap()
+    );
+    std::fs::write(&p, text).unwrap();
+    let mut inst = cs("discard");
+    set_scenario(&mut inst, p.to_str().unwrap());
+    init(&mut inst, 0.0, None);
+    let r = inst.do_step(0.0, 0.1, true);
+    assert!(matches!(r, Err(Fmi2Error::Discard)));
+    let lst = inst.last_successful_time().unwrap();
+    assert!((0.0..=0.1).contains(&lst));
+    assert!(!inst.terminated().unwrap());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Relative error of `a` against `b`, with a floor `scale` for (near) zero entries.
+fn rel(a: f64, b: f64, scale: f64) -> f64 {
+    (a - b).abs() / b.abs().max(scale)
+}
+
+/// Directional derivatives agree with central finite differences of the FMU itself (FMU
+/// state + doStep at perturbed inputs) within 1%, in a motion-driven run with wall contact.
+#[test]
+fn directional_derivatives_match_fmu_finite_differences() {
+    let mut inst = cs("dd_cs");
+    set_scenario(&mut inst, "motion_insertion.toml");
+    init(&mut inst, 0.0, None);
+    let t = 7.0;
+    for i in 0..70 {
+        // The importer drives the insertion: 3 cm/s from 2 cm.
+        let depth = 0.02 + 0.03 * (i + 1) as f64 * H;
+        inst.set_real(&[vr::INSERTION_DEPTH], &[depth]).unwrap();
+        inst.do_step(i as f64 * H, H, true).unwrap();
+    }
+    assert!(
+        get1(&mut inst, vr::CONTACT_COUNT) >= 1.0,
+        "needs wall contact"
+    );
+    let u0 = [
+        get1(&mut inst, vr::INSERTION_DEPTH),
+        get1(&mut inst, vr::ROLL_ANGLE),
+    ];
+    // Snapshot first, so derivatives and finite differences run on the same computation.
+    let s = inst.get_fmu_state().unwrap();
+    let unknowns = [vr::HANDLE_FORCE, vr::HANDLE_TORQUE];
+    let knowns = [vr::INSERTION_DEPTH, vr::ROLL_ANGLE];
+    let mut j = [[0.0; 2]; 2]; // j[unknown][known]
+    for k in 0..2 {
+        let mut seed = [0.0; 2];
+        seed[k] = 1.0;
+        let mut col = [0.0; 2];
+        inst.get_directional_derivative(&unknowns, &knowns, &seed, &mut col)
+            .unwrap();
+        j[0][k] = col[0];
+        j[1][k] = col[1];
+    }
+    // The FMU's own finite difference: doStep over one internal step at u ± δ (δ twice the
+    // FMU's internal δ, so this is an independent evaluation).
+    let h = vars::default_scenario().internal_step;
+    let deltas = [2e-6, 2e-5];
+    let mut fd = [[0.0; 2]; 2];
+    for k in 0..2 {
+        let mut y = [[0.0; 2]; 2];
+        for (side, sign) in [1.0, -1.0].iter().enumerate() {
+            inst.set_fmu_state(&s).ok().unwrap();
+            let mut u = u0;
+            u[k] += sign * deltas[k];
+            inst.set_real(&knowns, &u).unwrap();
+            inst.do_step(t, h, true).unwrap();
+            y[side] = [
+                get1(&mut inst, vr::HANDLE_FORCE),
+                get1(&mut inst, vr::HANDLE_TORQUE),
+            ];
+        }
+        for i in 0..2 {
+            fd[i][k] = (y[0][i] - y[1][i]) / (2.0 * deltas[k]);
+        }
+    }
+    eprintln!("directional derivatives {j:?}\nFMU finite differences {fd:?}");
+    // Diagonal terms: the local haptic stiffness.
+    assert!(j[0][0] > 0.0, "pushing in costs force");
+    assert!(
+        rel(j[0][0], fd[0][0], 0.0) < 0.01,
+        "dF/dz {} vs {}",
+        j[0][0],
+        fd[0][0]
+    );
+    assert!(
+        rel(j[1][1], fd[1][1], 0.0) < 0.01,
+        "dT/droll {} vs {}",
+        j[1][1],
+        fd[1][1]
+    );
+    // Cross terms: within 1% of the diagonal scale (they may be ~0).
+    let sf = fd[0][0].abs() * 1e-3;
+    let st = fd[1][1].abs() * 1e-3;
+    assert!(
+        rel(j[0][1], fd[0][1], sf) < 0.01,
+        "dF/droll {} vs {}",
+        j[0][1],
+        fd[0][1]
+    );
+    assert!(
+        rel(j[1][0], fd[1][0], st) < 0.01,
+        "dT/dz {} vs {}",
+        j[1][0],
+        fd[1][0]
+    );
+
+    // The derivative call did not disturb the instance: stepping on matches a rollback.
+    inst.set_fmu_state(&s).ok().unwrap();
+    inst.set_real(&knowns, &u0).unwrap();
+    let a = step_record(&mut inst, t, 2);
+    inst.set_fmu_state(&s).ok().unwrap();
+    let mut col = [0.0; 2];
+    inst.get_directional_derivative(&unknowns, &knowns, &[1.0, 0.0], &mut col)
+        .unwrap();
+    let b = step_record(&mut inst, t, 2);
+    assert!(same_bits(&a, &b));
+
+    // Pose outputs do not depend on the inputs (declared dependencies: states only).
+    let mut col = [0.0; 2];
+    inst.get_directional_derivative(
+        &[vr::TIP_POSITION, vr::INSERTION_DEPTH_ACTUAL],
+        &knowns,
+        &[1.0, 1.0],
+        &mut col,
+    )
+    .unwrap();
+    assert_eq!(col, [0.0, 0.0]);
+}
+
+/// Force mode: d handle_force / d thrust_force = 1 (the hand applies the thrust), and ME
+/// directional derivatives match ME finite differences (direct feedthrough).
+#[test]
+fn directional_derivatives_force_mode_and_me() {
+    let mut inst = cs("dd_force");
+    init(&mut inst, 0.0, None);
+    inst.do_step(0.0, 1.0, true).unwrap();
+    let mut col = [0.0; 2];
+    inst.get_directional_derivative(
+        &[vr::HANDLE_FORCE, vr::HANDLE_TORQUE],
+        &[vr::THRUST_FORCE, vr::TWIST_TORQUE],
+        &[1.0, 0.0],
+        &mut col,
+    )
+    .unwrap();
+    assert!((col[0] - 1.0).abs() < 1e-6, "{col:?}");
+
+    let mut m = me("dd_me");
+    m.set_integer(&[vr::DRIVE_MODE], &[1]).unwrap();
+    set_scenario(&mut m, "motion_insertion.toml");
+    init(&mut m, 0.0, None);
+    let mut flags = EventFlags::default();
+    m.new_discrete_states(&mut flags).unwrap();
+    m.enter_continuous_time_mode().unwrap();
+    let mut col = [0.0; 2];
+    m.get_directional_derivative(
+        &[vr::HANDLE_FORCE, vr::DERIVATIVES],
+        &[vr::INSERTION_DEPTH, vr::ROLL_ANGLE],
+        &[1.0, 0.0],
+        &mut col,
+    )
+    .unwrap();
+    let u = get1(&mut m, vr::INSERTION_DEPTH);
+    let d = 2e-6;
+    let mut y = [[0.0; 2]; 2];
+    for (side, sign) in [1.0, -1.0].iter().enumerate() {
+        m.set_real(&[vr::INSERTION_DEPTH], &[u + sign * d]).unwrap();
+        y[side] = [
+            get1(&mut m, vr::HANDLE_FORCE),
+            get1(&mut m, vr::DERIVATIVES),
+        ];
+    }
+    m.set_real(&[vr::INSERTION_DEPTH], &[u]).unwrap();
+    for i in 0..2 {
+        let fd = (y[0][i] - y[1][i]) / (2.0 * d);
+        eprintln!("ME d/dz: {} vs FD {fd}", col[i]);
+        assert!(rel(col[i], fd, 1e-9) < 0.01, "{} vs {fd}", col[i]);
+    }
+}
+
+/// The modelDescription.xml inside the archive is the one the binary was built with.
+#[test]
+fn archive_layout_and_guid() {
+    let path = fmu_path();
+    let f = std::fs::File::open(&path).unwrap();
+    let mut z = zip::ZipArchive::new(f).unwrap();
+    let names: Vec<String> = (0..z.len())
+        .map(|i| z.by_index(i).unwrap().name().unwrap().into_owned())
+        .collect();
+    let mut sorted = names.clone();
+    sorted.sort();
+    assert_eq!(names, sorted, "entries sorted");
+    for n in [
+        "modelDescription.xml",
+        "binaries/linux64/VesEndoscope.so",
+        "documentation/index.html",
+        "resources/default.toml",
+        "resources/motion_insertion.toml",
+    ] {
+        assert!(names.iter().any(|x| x == n), "{n} missing");
+    }
+    let imp = shared_import();
+    assert_eq!(
+        fmi::traits::FmiImport::model_description(imp).guid,
+        vars::guid()
+    );
+    // Deterministic: packaging again gives identical bytes.
+    let (target, profile) = target_and_profile();
+    let lib = ves_endoscope_fmu::package::library_path(&target, &profile);
+    let again = path.with_extension("again.fmu");
+    ves_endoscope_fmu::package::build_fmu(&lib, &again).unwrap();
+    assert_eq!(
+        std::fs::read(&path).unwrap(),
+        std::fs::read(&again).unwrap()
+    );
+    let _ = std::fs::remove_file(again);
+}
