@@ -68,6 +68,9 @@ pub struct State {
     pub sliding: Vec<bool>,
     /// Steps taken.
     pub steps: u64,
+    /// Drive inputs of the last step (the start point of a halved-step retry).
+    #[serde(default)]
+    pub drive: DriveInputs,
 }
 
 impl State {
@@ -80,6 +83,7 @@ impl State {
         self.proj_segment.clone_from(&other.proj_segment);
         self.sliding.clone_from(&other.sliding);
         self.steps = other.steps;
+        self.drive = other.drive;
     }
 }
 
@@ -305,7 +309,6 @@ pub struct Simulation {
     stats: SolverStats,
     ext_force: Vec<V3>,
     ext_torque: Vec<f64>,
-    drive: DriveInputs,
     vhat_shift: Vec<f64>,
     step_backup: State,
     guard_backup: State,
@@ -383,6 +386,7 @@ impl Simulation {
             proj_segment,
             sliding: vec![false; n_slots],
             steps: 0,
+            drive: DriveInputs::default(),
         };
 
         let st = Self::structure(n, n_slots, n_eq);
@@ -406,7 +410,6 @@ impl Simulation {
             stats: SolverStats::default(),
             ext_force: vec![V3::zeros(); n_nodes],
             ext_torque: vec![0.0; n],
-            drive: DriveInputs::default(),
             model,
             tube,
             state,
@@ -419,7 +422,7 @@ impl Simulation {
             iters_this_step: 0,
             solve_time_this_step: 0.0,
         };
-        sim.drive = sim.inputs_at(0.0);
+        sim.state.drive = sim.inputs_at(0.0);
         sim.refresh_projections();
         sim.compute_outputs_static();
         Ok(sim)
@@ -702,7 +705,7 @@ impl Simulation {
         let mut saved = std::mem::take(&mut self.step_backup);
         saved.copy_from(&self.state);
         let t0 = self.state.time;
-        let d0 = self.drive;
+        let d0 = self.state.drive;
         self.iters_this_step = 0;
         self.solve_time_this_step = 0.0;
         let r = self.step_adaptive(h, &d0, inputs, t0, MAX_HALVINGS);
@@ -712,7 +715,7 @@ impl Simulation {
         }
         self.step_backup = saved;
         r?;
-        self.drive = *inputs;
+        self.state.drive = *inputs;
         Ok(&self.outputs)
     }
 
@@ -1058,7 +1061,7 @@ impl Simulation {
     /// the constant external loads), evaluated with fresh contact geometry. Used by the
     /// energy invariants.
     pub fn potential_energy(&mut self) -> f64 {
-        let inp = self.drive;
+        let inp = self.state.drive;
         self.chain_geometry(&inp);
         self.contact_geometry();
         let (el, wall, grav) = self.energies();
@@ -1247,12 +1250,10 @@ impl Simulation {
         let state = self.state.clone();
         let outputs = self.outputs.clone();
         let stats = self.stats;
-        let drive = self.drive;
         let r = self.step(h, inputs).cloned();
         self.state = state;
         self.outputs = outputs;
         self.stats = stats;
-        self.drive = drive;
         r
     }
 
@@ -1354,7 +1355,7 @@ impl Simulation {
         for j in 0..self.model.n_seg {
             out[3 * nn + j] = self.state.v[tdof(j)];
         }
-        self.drive = *inputs;
+        self.state.drive = *inputs;
         Ok(())
     }
 
@@ -1533,6 +1534,15 @@ impl Simulation {
             // needed at the accuracy the (Jacobi-scaled) step problem requires; the analytic
             // and invariant tests are run with these settings.
             .iterative_refinement_enable(false)
+            // The problem is Jacobi-scaled here at every step. Clarabel's own equilibration
+            // would be computed from the first problem and reused by every data update,
+            // making a step depend on the history of the solver object; off, a step depends
+            // only on (state, inputs, h), so a restored state reproduces a run bit for bit.
+            .equilibrate_enable(false)
+            // The scaled objectives are small (1e-5..1e-3): a tight duality gap keeps the
+            // impulses accurate (cross-checked against ECOS by the validation suite).
+            .tol_gap_abs(1e-10)
+            .tol_gap_rel(1e-10)
             .build()
             .expect("valid Clarabel settings")
     }

@@ -130,3 +130,27 @@ fn reruns_are_bitwise_identical() {
     };
     assert_eq!(run(), run());
 }
+
+#[test]
+fn a_restored_state_reproduces_the_run_bit_for_bit_in_a_fresh_simulation() {
+    // The step depends only on (state, inputs, h): no solver history (Clarabel's own
+    // equilibration is off), so FMU-state restore and rollback are exact.
+    let sc = scenario(0.3, 0.7, 1000.0, 0.3, 20);
+    let mut a = Simulation::new(&sc).unwrap();
+    for _ in 0..100 {
+        a.step_scripted(sc.internal_step).unwrap();
+    }
+    let snap = a.state().clone();
+    let trace = |sim: &mut Simulation| -> Vec<u64> {
+        (0..50)
+            .flat_map(|_| {
+                let o = sim.step_scripted(sc.internal_step).unwrap();
+                [o.handle_force.to_bits(), o.tip_position.y.to_bits()]
+            })
+            .collect()
+    };
+    let ta = trace(&mut a);
+    let mut b = Simulation::new(&sc).unwrap();
+    b.set_state(snap).unwrap();
+    assert_eq!(ta, trace(&mut b));
+}
