@@ -63,14 +63,18 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod bridge;
 pub mod config;
 pub mod error;
 pub mod fig8;
+#[cfg(feature = "fmu")]
+pub mod fmu;
 pub mod host;
 pub mod mechanism;
 pub mod motor;
 pub mod protocol;
 pub mod roller;
+pub mod rt;
 pub mod safety;
 pub mod script;
 pub mod sensor;
@@ -78,6 +82,7 @@ pub mod servo;
 pub mod transport;
 pub mod virtual_rig;
 
+pub use bridge::{run_bridge, BridgeOptions, BridgeStats, CycleRecord, LiveStatus};
 pub use config::RigConfig;
 pub use error::{BridgeError, Result};
 pub use host::HostController;

@@ -1,0 +1,282 @@
+//! The endoscope FMU as a [`HapticModel`] (cargo feature `fmu`, on by default).
+//!
+//! [`FmuHapticModel`] loads `VesEndoscope.fmu` through the `fmi` crate's FMI 2.0 importer —
+//! the same import path any co-simulation master uses — instantiates it for Co-Simulation,
+//! sets it **motion-driven** (`drive_mode` = 1) and, at every [`HapticModel::update`]:
+//!
+//! 1. sets the inputs `insertion_depth` = depth offset + measured depth and `roll_angle` =
+//!    measured roll (the rig's encoders are zeroed at start-up; the offset is the FMU's start
+//!    value of `insertion_depth`, i.e. the scenario's initial depth, unless given);
+//! 2. `fmi2DoStep`s from the FMU's current time to the host time of the update (the first
+//!    update only initialises: it fixes the host-time origin);
+//! 3. reads `handle_force` / `handle_torque`;
+//! 4. builds the [`LocalModel`] from `fmi2GetDirectionalDerivative` of `handle_force` and
+//!    `handle_torque` with respect to `insertion_depth` and `roll_angle`.
+//!
+//! **Signs.** The FMU's `handle_force` is the force the *hand* applies to the handle
+//! (positive = pushing in); the [`LocalModel`] holds the wrench the virtual colon exerts on the
+//! scope (positive pushes the scope in). So `force_n = −handle_force`,
+//! `dF_ddepth = −∂handle_force/∂insertion_depth`, and the same for the torque.
+//!
+//! **Damping.** In Co-Simulation the FMU's directional derivatives are those of the outputs of
+//! the *next internal step* with respect to the held inputs, so the model's viscous terms
+//! (thrust and roll damping of the quasi-static model, wall damping) are already contained in
+//! ∂F/∂x as `c / internal_step`. The local model's own damping fields are therefore 0; the
+//! servo's passivity damping (b > K·T/2) is sized from that stiffness.
+//!
+//! The `fmi` instance is not `Send`: create the model on the thread that uses it (the bridge's
+//! physics thread does, see [`crate::bridge`]).
+
+use std::ffi::CString;
+use std::path::{Path, PathBuf};
+
+use fmi::fmi2::import::Fmi2Import;
+use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
+use fmi::traits::{FmiImport, FmiInstance};
+
+use crate::error::{BridgeError, Result};
+use crate::servo::{HapticModel, LocalModel};
+
+/// How to instantiate the FMU.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct FmuOptions {
+    /// Value of the FMU's `scenario` parameter (a file in the FMU's `resources/`, e.g.
+    /// `motion_insertion.toml`, or an absolute path); `None` keeps the embedded default.
+    pub scenario: Option<String>,
+    /// Override of the `internal_step` parameter \[s\].
+    pub internal_step_s: Option<f64>,
+    /// Insertion depth of the FMU when the rig's encoder reads 0 \[m\]; `None`: the FMU's start
+    /// value of `insertion_depth` after initialisation.
+    pub depth_offset_m: Option<f64>,
+    /// Ask the FMU to log (forwarded to the `log` crate by the importer).
+    pub logging: bool,
+}
+
+/// Value references of the variables the adaptor uses, looked up by name in the FMU's
+/// `modelDescription.xml`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FmuRefs {
+    /// Real input `insertion_depth`.
+    pub insertion_depth: u32,
+    /// Real input `roll_angle`.
+    pub roll_angle: u32,
+    /// Real output `handle_force`.
+    pub handle_force: u32,
+    /// Real output `handle_torque`.
+    pub handle_torque: u32,
+    /// Real output `insertion_depth_actual`.
+    pub insertion_depth_actual: u32,
+    /// Real output `contact_count`.
+    pub contact_count: u32,
+    /// Integer parameter `drive_mode`.
+    pub drive_mode: u32,
+    /// Real parameter `internal_step`.
+    pub internal_step: u32,
+    /// String parameter `scenario`.
+    pub scenario: u32,
+}
+
+/// The last outputs read from the FMU (for logging).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FmuOutputs {
+    /// FMU time \[s\].
+    pub t_s: f64,
+    /// `handle_force` \[N\] (hand on handle, positive pushing in).
+    pub handle_force_n: f64,
+    /// `handle_torque` \[N·m\].
+    pub handle_torque_nm: f64,
+    /// `insertion_depth_actual` \[m\].
+    pub insertion_depth_m: f64,
+    /// `contact_count`.
+    pub contact_count: f64,
+}
+
+/// The `VesEndoscope` FMU behind the [`HapticModel`] interface (see the module docs).
+pub struct FmuHapticModel {
+    // Field order = drop order: the instance before the import that owns the library.
+    inst: InstanceCS,
+    import: Fmi2Import,
+    refs: FmuRefs,
+    path: PathBuf,
+    depth_offset_m: f64,
+    internal_step_s: f64,
+    /// Host time that corresponds to FMU time 0 (set by the first update).
+    t_origin: Option<f64>,
+    t_fmu: f64,
+    steps: u64,
+    last: FmuOutputs,
+}
+
+impl std::fmt::Debug for FmuHapticModel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("FmuHapticModel")
+            .field("path", &self.path)
+            .field("refs", &self.refs)
+            .field("depth_offset_m", &self.depth_offset_m)
+            .field("t_fmu", &self.t_fmu)
+            .field("steps", &self.steps)
+            .finish_non_exhaustive()
+    }
+}
+
+fn merr(what: &str, e: impl std::fmt::Debug) -> BridgeError {
+    BridgeError::Model(format!("FMU {what}: {e:?}"))
+}
+
+impl FmuHapticModel {
+    /// Import `path`, instantiate for Co-Simulation, set motion drive and `options`, and run
+    /// the initialisation (start time 0, no stop time).
+    pub fn open(path: &Path, options: &FmuOptions) -> Result<Self> {
+        let import: Fmi2Import = fmi::import::from_path(path)
+            .map_err(|e| merr(&format!("import of {}", path.display()), e))?;
+        let md = import.model_description();
+        let vr = |name: &str| -> Result<u32> {
+            md.model_variable_by_name(name)
+                .map(|v| v.value_reference)
+                .map_err(|e| merr(&format!("variable `{name}`"), e))
+        };
+        let refs = FmuRefs {
+            insertion_depth: vr("insertion_depth")?,
+            roll_angle: vr("roll_angle")?,
+            handle_force: vr("handle_force")?,
+            handle_torque: vr("handle_torque")?,
+            insertion_depth_actual: vr("insertion_depth_actual")?,
+            contact_count: vr("contact_count")?,
+            drive_mode: vr("drive_mode")?,
+            internal_step: vr("internal_step")?,
+            scenario: vr("scenario")?,
+        };
+        let mut inst = import
+            .instantiate_cs("ves-bridge", false, options.logging)
+            .map_err(|e| merr("instantiate", e))?;
+        if let Some(s) = &options.scenario {
+            let c = CString::new(s.as_str())
+                .map_err(|_| BridgeError::Model(format!("scenario name {s:?} contains NUL")))?;
+            inst.set_string(&[refs.scenario], &[c])
+                .map_err(|e| merr("set scenario", e))?;
+        }
+        inst.set_integer(&[refs.drive_mode], &[1])
+            .map_err(|e| merr("set drive_mode = 1", e))?;
+        if let Some(h) = options.internal_step_s {
+            inst.set_real(&[refs.internal_step], &[h])
+                .map_err(|e| merr("set internal_step", e))?;
+        }
+        FmiInstance::enter_initialization_mode(&mut inst, None, 0.0, None)
+            .map_err(|e| merr("enter initialization", e))?;
+        FmiInstance::exit_initialization_mode(&mut inst)
+            .map_err(|e| merr("exit initialization", e))?;
+        let mut v = [0.0; 2];
+        inst.get_real(&[refs.insertion_depth, refs.internal_step], &mut v)
+            .map_err(|e| merr("get insertion_depth", e))?;
+        Ok(Self {
+            inst,
+            import,
+            refs,
+            path: path.to_owned(),
+            depth_offset_m: options.depth_offset_m.unwrap_or(v[0]),
+            internal_step_s: v[1],
+            t_origin: None,
+            t_fmu: 0.0,
+            steps: 0,
+            last: FmuOutputs::default(),
+        })
+    }
+
+    /// The value references in use.
+    pub fn refs(&self) -> FmuRefs {
+        self.refs
+    }
+
+    /// FMU insertion depth at rig depth 0 \[m\].
+    pub fn depth_offset_m(&self) -> f64 {
+        self.depth_offset_m
+    }
+
+    /// The FMU's `internal_step` \[s\].
+    pub fn internal_step_s(&self) -> f64 {
+        self.internal_step_s
+    }
+
+    /// Number of `fmi2DoStep` calls made.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The outputs read at the last update.
+    pub fn last_outputs(&self) -> FmuOutputs {
+        self.last
+    }
+
+    /// The importer (model description, paths).
+    pub fn import(&self) -> &Fmi2Import {
+        &self.import
+    }
+
+    fn derivative(&self, unknown: u32, known: u32) -> Result<f64> {
+        // The importer requires as many knowns as unknowns: one partial derivative per call.
+        let mut d = [0.0];
+        self.inst
+            .get_directional_derivative(&[unknown], &[known], &[1.0], &mut d)
+            .map_err(|e| merr("fmi2GetDirectionalDerivative", e))?;
+        Ok(d[0])
+    }
+}
+
+impl HapticModel for FmuHapticModel {
+    fn update(&mut self, depth_m: f64, roll_rad: f64, t_s: f64) -> Result<LocalModel> {
+        let r = self.refs;
+        self.inst
+            .set_real(
+                &[r.insertion_depth, r.roll_angle],
+                &[self.depth_offset_m + depth_m, roll_rad],
+            )
+            .map_err(|e| merr("set inputs", e))?;
+        let origin = *self.t_origin.get_or_insert(t_s);
+        let target = t_s - origin;
+        let h = target - self.t_fmu;
+        // Steps shorter than a microsecond carry no information: re-linearise in place.
+        if h > 1e-6 {
+            self.inst
+                .do_step(self.t_fmu, h, true)
+                .map_err(|e| merr(&format!("doStep at t = {:.6} s", self.t_fmu), e))?;
+            self.t_fmu = target;
+            self.steps += 1;
+        }
+        let mut y = [0.0; 4];
+        self.inst
+            .get_real(
+                &[
+                    r.handle_force,
+                    r.handle_torque,
+                    r.insertion_depth_actual,
+                    r.contact_count,
+                ],
+                &mut y,
+            )
+            .map_err(|e| merr("get outputs", e))?;
+        self.last = FmuOutputs {
+            t_s: self.t_fmu,
+            handle_force_n: y[0],
+            handle_torque_nm: y[1],
+            insertion_depth_m: y[2],
+            contact_count: y[3],
+        };
+        let df_dx = self.derivative(r.handle_force, r.insertion_depth)?;
+        let df_dr = self.derivative(r.handle_force, r.roll_angle)?;
+        let dt_dx = self.derivative(r.handle_torque, r.insertion_depth)?;
+        let dt_dr = self.derivative(r.handle_torque, r.roll_angle)?;
+        Ok(LocalModel {
+            t_s,
+            depth_m,
+            roll_rad,
+            force_n: -y[0],
+            torque_nm: -y[1],
+            dF_ddepth: -df_dx,
+            dF_droll: -df_dr,
+            dT_ddepth: -dt_dx,
+            dT_droll: -dt_dr,
+            damping_n_s_per_m: 0.0,
+            roll_damping_nm_s_per_rad: 0.0,
+        })
+    }
+}
