@@ -7,3 +7,6 @@ cd "$root"
 scripts/setup.sh
 scripts/setup-venv.sh
 cargo test --workspace --no-fail-fast "$@"
+# fmpy suite of the VesEndoscope FMU (validate_fmu, XSD, CS/ME runs, CS == `ves run`, ME vs CS,
+# the README snippet).
+tests/python/run.sh
