@@ -14,8 +14,12 @@ fn tmp(name: &str) -> std::path::PathBuf {
 
 #[test]
 fn run_writes_csv_and_prints_a_summary() {
-    let text = ves_physics::scenario::DEFAULT_SCENARIO_TOML.replace("duration = 60.0", "duration = 2.0");
-    assert!(text.contains("duration = 2.0"), "default scenario layout changed");
+    let text =
+        ves_physics::scenario::DEFAULT_SCENARIO_TOML.replace("duration = 60.0", "duration = 2.0");
+    assert!(
+        text.contains("duration = 2.0"),
+        "default scenario layout changed"
+    );
     let scen = tmp("short.toml");
     std::fs::write(&scen, text).unwrap();
     let csv = tmp("short.csv");
@@ -27,7 +31,11 @@ fn run_writes_csv_and_prints_a_summary() {
         .arg("--quiet")
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let stdout = String::from_utf8_lossy(&out.stdout);
     for key in ["handle force", "final tip", "real-time factor", "steps"] {
         assert!(stdout.contains(key), "summary lacks {key}: {stdout}");
@@ -42,19 +50,29 @@ fn run_writes_csv_and_prints_a_summary() {
         .collect();
     // 2 s at 5 ms, every 20th step, plus the initial row.
     assert_eq!(rows.len(), 2 * 200 / 20 + 1);
-    assert!(rows.iter().all(|r| r.len() == header.len() && r.iter().all(|v| v.is_finite())));
+    assert!(rows
+        .iter()
+        .all(|r| r.len() == header.len() && r.iter().all(|v| v.is_finite())));
     assert!((rows.last().unwrap()[0] - 2.0).abs() < 1e-9);
 }
 
 #[test]
 fn bad_scenario_is_rejected_with_the_field_named() {
-    let text = ves_physics::scenario::DEFAULT_SCENARIO_TOML.replace("mu_kinetic = 0.2", "mu_kinetic = 0.9");
+    let text = ves_physics::scenario::DEFAULT_SCENARIO_TOML
+        .replace("mu_kinetic = 0.2", "mu_kinetic = 0.9");
     let scen = tmp("bad.toml");
     std::fs::write(&scen, text).unwrap();
-    let out = ves().args(["scenario", "check"]).arg(&scen).output().unwrap();
+    let out = ves()
+        .args(["scenario", "check"])
+        .arg(&scen)
+        .output()
+        .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("contact.mu_kinetic") && err.contains("0.9"), "{err}");
+    assert!(
+        err.contains("contact.mu_kinetic") && err.contains("0.9"),
+        "{err}"
+    );
     let out = ves().args(["run", "/nonexistent/x.toml"]).output().unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("cannot read scenario"));
