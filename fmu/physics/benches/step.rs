@@ -62,7 +62,7 @@ fn curved(segments: usize) -> Scenario {
             [0.2, 0.7, 0.0],
         ],
     };
-    sc.colon.radius = RadiusSpec::Constant { value: 0.0085 };
+    sc.colon.radius = RadiusSpec::Constant { value: 0.007 };
     sc.drive.mode = DriveMode::Motion;
     sc.drive.initial_depth = 0.8;
     sc.drive.insertion = Program::Constant { value: 0.8 };
