@@ -1,8 +1,8 @@
 //! Benchmark of one physics step.
 //!
 //! (a) the paper's 5-joint model (the embedded default scenario, mid-run, in contact);
-//! (b) a scope of 20 / 60 / 120 segments inserted 0.8 m into a tight, curved colon so that
-//!     at least half of the nodes are in contact.
+//! (b) a scope of 20 / 60 / 120 segments inserted 0.8 m into a tight (7 mm lumen radius),
+//!     curved colon: 15 / 33 / 58 active contacts after warm-up.
 //!
 //! Besides criterion's statistics, the bench prints a summary (median step time per
 //! configuration, ratio to 20 segments, active contacts) and the number of heap
