@@ -3,8 +3,10 @@
 //! A thin binary over the library crates: `ves run` drives the physics core
 //! (`ves-physics`) through a scenario and writes CSV.
 
+mod bridge_cmd;
 mod csv_out;
 mod fmu_cmd;
+mod rig_cmd;
 mod run_cmd;
 mod validate_cmd;
 
@@ -46,6 +48,54 @@ enum Command {
         #[command(subcommand)]
         action: fmu_cmd::FmuAction,
     },
+    /// Virtual VES-II rig: the mechanism model with a scripted hand, served in real time on UDP.
+    RigSim {
+        /// Listen address, `udp://HOST:PORT`.
+        #[arg(long, default_value = "udp://127.0.0.1:5005")]
+        listen: String,
+        /// Rig configuration TOML (default: documented defaults, see device-bridge/rig.toml).
+        #[arg(long)]
+        rig: Option<PathBuf>,
+        /// Hand script TOML (default: hand at rest).
+        #[arg(long)]
+        hand: Option<PathBuf>,
+        /// Stop after this many seconds (default: run until Ctrl-C).
+        #[arg(long)]
+        duration: Option<f64>,
+    },
+    /// Bridge a rig (hardware or `ves rig-sim`) to the endoscope FMU in a 1 kHz real-time loop.
+    Bridge {
+        /// Rig address: `udp://HOST:PORT` or `serial:///dev/PATH[?baud=N]`.
+        #[arg(long)]
+        rig: String,
+        /// The endoscope FMU (`ves fmu build` writes target/fmu/VesEndoscope.fmu).
+        #[arg(long, default_value = "target/fmu/VesEndoscope.fmu")]
+        fmu: PathBuf,
+        /// Servo mode.
+        #[arg(long, value_enum, default_value = "impedance")]
+        mode: bridge_cmd::Mode,
+        /// Rig configuration TOML (must match the rig's).
+        #[arg(long = "rig-config")]
+        rig_config: Option<PathBuf>,
+        /// FMU `scenario` parameter (a file in the FMU's resources/, e.g. motion_insertion.toml).
+        #[arg(long)]
+        scenario: Option<String>,
+        /// Log every cycle to this CSV file (flushed every 0.1 s).
+        #[arg(long)]
+        record: Option<PathBuf>,
+        /// Stop after this many seconds (default: run until Ctrl-C).
+        #[arg(long)]
+        duration: Option<f64>,
+        /// Elastic mode: virtual spring stiffness [N/m].
+        #[arg(long, default_value_t = 200.0)]
+        stiffness: f64,
+        /// Elastic mode: contact depth [m].
+        #[arg(long, default_value_t = 0.02)]
+        contact_depth: f64,
+        /// Do not ask for SCHED_FIFO / mlockall.
+        #[arg(long)]
+        no_rt: bool,
+    },
     /// Scenario utilities.
     Scenario {
         #[command(subcommand)]
@@ -71,6 +121,35 @@ fn main() -> std::process::ExitCode {
         } => run_cmd::run(scenario.as_deref(), &out, quiet),
         Command::Validate { case, out } => validate_cmd::run(case.as_deref(), &out),
         Command::Fmu { action } => fmu_cmd::run(action),
+        Command::RigSim {
+            listen,
+            rig,
+            hand,
+            duration,
+        } => rig_cmd::run(&listen, rig.as_deref(), hand.as_deref(), duration),
+        Command::Bridge {
+            rig,
+            fmu,
+            mode,
+            rig_config,
+            scenario,
+            record,
+            duration,
+            stiffness,
+            contact_depth,
+            no_rt,
+        } => bridge_cmd::run(bridge_cmd::Args {
+            rig,
+            fmu,
+            mode,
+            rig_config,
+            scenario,
+            record,
+            duration,
+            stiffness,
+            contact_depth,
+            no_rt,
+        }),
         Command::Scenario { action } => match action {
             ScenarioAction::Default => {
                 print!("{}", ves_physics::scenario::DEFAULT_SCENARIO_TOML);

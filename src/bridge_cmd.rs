@@ -1,0 +1,155 @@
+//! `ves bridge`: the real-time host loop between a rig (`udp://HOST:PORT` or
+//! `serial:///dev/PATH[?baud=N]`) and the endoscope FMU, loaded through the `fmi` importer.
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+use anyhow::{bail, Context, Result};
+use clap::ValueEnum;
+use ves_device_bridge::fmu::{FmuHapticModel, FmuOptions};
+use ves_device_bridge::servo::ElasticParams;
+use ves_device_bridge::transport::open_host_transport;
+use ves_device_bridge::{run_bridge, BridgeOptions, HapticModel, ServoMode};
+
+/// Servo mode of `ves bridge`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Mode {
+    /// Paper §4.1 free mode: the scope follows the hand, no force.
+    Free,
+    /// Paper §4.1 elastic mode: a virtual spring beyond the contact depth.
+    Elastic,
+    /// Render the FMU's handle force/torque (local linear model between physics updates).
+    Impedance,
+}
+
+/// Everything `ves bridge` takes.
+pub struct Args {
+    pub rig: String,
+    pub fmu: PathBuf,
+    pub mode: Mode,
+    pub rig_config: Option<PathBuf>,
+    pub scenario: Option<String>,
+    pub record: Option<PathBuf>,
+    pub duration: Option<f64>,
+    pub stiffness: f64,
+    pub contact_depth: f64,
+    pub no_rt: bool,
+}
+
+pub fn run(a: Args) -> Result<()> {
+    let cfg = crate::rig_cmd::load_rig(a.rig_config.as_deref())?;
+    if !a.fmu.exists() {
+        bail!(
+            "FMU {} not found (build it with `ves fmu build`)",
+            a.fmu.display()
+        );
+    }
+    let mode = match a.mode {
+        Mode::Free => ServoMode::Free,
+        Mode::Elastic => ServoMode::Elastic(ElasticParams {
+            contact_depth_m: a.contact_depth,
+            stiffness_n_per_m: a.stiffness,
+            roll_stiffness_nm_per_rad: 0.0,
+        }),
+        Mode::Impedance => ServoMode::Impedance,
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = Arc::clone(&stop);
+        ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed))
+            .context("installing the Ctrl-C handler")?;
+    }
+    let transport = open_host_transport(&a.rig)?;
+    let fmu_path = a.fmu.clone();
+    let fmu_opts = FmuOptions {
+        scenario: a.scenario.clone(),
+        ..FmuOptions::default()
+    };
+    let factory = Box::new(move || {
+        Ok(Box::new(FmuHapticModel::open(&fmu_path, &fmu_opts)?) as Box<dyn HapticModel>)
+    });
+    let opts = BridgeOptions {
+        mode,
+        duration: a.duration.map(Duration::from_secs_f64),
+        record: a.record.clone(),
+        rt: if a.no_rt {
+            ves_device_bridge::rt::RtPolicy::none()
+        } else {
+            ves_device_bridge::rt::RtPolicy::default()
+        },
+        ..BridgeOptions::default()
+    };
+    eprintln!(
+        "bridge: rig {} · FMU {} · mode {:?} · Ctrl-C stops (torque ramped to zero)",
+        a.rig,
+        a.fmu.display(),
+        a.mode
+    );
+    let mut first = true;
+    let stats = run_bridge(
+        &cfg,
+        &opts,
+        transport,
+        factory,
+        &stop,
+        &mut |s| {
+            if first {
+                eprintln!("real time: {}", s.rt);
+                first = false;
+            }
+            eprint!("\r{s}  ");
+            let _ = std::io::stderr().flush();
+        },
+        &mut |_| {},
+    )?;
+    eprintln!();
+    print_summary(&stats, a.record.as_deref());
+    if let Some(e) = &stats.physics_error {
+        bail!("physics stopped: {e}");
+    }
+    Ok(())
+}
+
+fn print_summary(s: &ves_device_bridge::BridgeStats, record: Option<&Path>) {
+    println!("cycles              {} in {:.3} s", s.cycles, s.elapsed_s);
+    println!("loop rate           {:.1} Hz", s.rate_hz);
+    println!(
+        "period jitter       p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs",
+        s.jitter_s[0] * 1e6,
+        s.jitter_s[1] * 1e6,
+        s.jitter_s[2] * 1e6
+    );
+    println!("deadline misses     {}", s.deadline_misses);
+    println!("missed force updates {}", s.missed_force_updates);
+    println!(
+        "status frames       {} accepted, {} lost, {} cycles without a frame",
+        s.rx.accepted, s.rx.lost, s.cycles_without_frame
+    );
+    println!(
+        "physics updates     {} (max latency {:.1} ms)",
+        s.physics_updates,
+        s.max_physics_latency_s * 1e3
+    );
+    println!("real time           {}", s.rt);
+    println!(
+        "end                 {}",
+        if s.ended_deenergised {
+            "torque ramped to zero, motors disabled"
+        } else {
+            "ramp limit reached"
+        }
+    );
+    if s.faults.is_empty() {
+        println!("faults              none");
+    } else {
+        for (t, f) in &s.faults {
+            println!("fault               {t:.4} s: {f}");
+        }
+    }
+    if let Some(p) = record {
+        println!("record              {}", p.display());
+    }
+}
