@@ -27,6 +27,12 @@
 //!   CRC-32 and sequence checks over UDP or SLIP-framed serial.
 //! * Without hardware: [`virtual_rig::run_virtual_rig`] serves the plant behind the protocol
 //!   with a scripted hand ([`script`]); [`fig8`] reproduces the paper's Fig. 8 in-process.
+//! * Bridge process ([`bridge::run_bridge`], behind `ves bridge`): the 1 kHz host loop over a
+//!   transport with the physics on its own thread, live status, CSV recording, stop with
+//!   torque ramp-down; real-time set-up in [`rt`] (SCHED_FIFO, mlockall, reported).
+//! * The endoscope FMU as a [`HapticModel`]: `fmu::FmuHapticModel` (cargo feature `fmu`, on
+//!   by default) loads `VesEndoscope.fmu` through the `fmi` crate's importer and builds the
+//!   [`LocalModel`] from `fmi2GetDirectionalDerivative`.
 //!
 //! # The bridge loop in a few lines
 //!
