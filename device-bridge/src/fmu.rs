@@ -26,6 +26,14 @@
 //!
 //! The `fmi` instance is not `Send`: create the model on the thread that uses it (the bridge's
 //! physics thread does, see [`crate::bridge`]).
+//!
+//! # Force-driven (model mode)
+//!
+//! [`FmuForceModel`] instantiates the same FMU **force-driven** (`drive_mode` = 2), the paper's
+//! §4.1 use of the model: the measured hand load is the FMU's `thrust_force` / `twist_torque`
+//! input, and its `insertion_depth_actual` / `roll_angle_actual` is the theoretical position
+//! the servo drives the rig to ([`crate::servo::ServoMode::Model`]). It steps on an explicit
+//! communication grid ([`FmuForceModel::step`]), as a co-simulation master does.
 
 use std::ffi::CString;
 use std::path::{Path, PathBuf};
@@ -60,12 +68,18 @@ pub struct FmuRefs {
     pub insertion_depth: u32,
     /// Real input `roll_angle`.
     pub roll_angle: u32,
+    /// Real input `thrust_force`.
+    pub thrust_force: u32,
+    /// Real input `twist_torque`.
+    pub twist_torque: u32,
     /// Real output `handle_force`.
     pub handle_force: u32,
     /// Real output `handle_torque`.
     pub handle_torque: u32,
     /// Real output `insertion_depth_actual`.
     pub insertion_depth_actual: u32,
+    /// Real output `roll_angle_actual`.
+    pub roll_angle_actual: u32,
     /// Real output `contact_count`.
     pub contact_count: u32,
     /// Integer parameter `drive_mode`.
@@ -123,48 +137,61 @@ fn merr(what: &str, e: impl std::fmt::Debug) -> BridgeError {
     BridgeError::Model(format!("FMU {what}: {e:?}"))
 }
 
+/// Import `path`, look up [`FmuRefs`], instantiate for Co-Simulation with `drive_mode` and
+/// `options`, and run the initialisation (start time 0, no stop time).
+fn open_instance(
+    path: &Path,
+    options: &FmuOptions,
+    drive_mode: i32,
+) -> Result<(Fmi2Import, InstanceCS, FmuRefs)> {
+    let import: Fmi2Import = fmi::import::from_path(path)
+        .map_err(|e| merr(&format!("import of {}", path.display()), e))?;
+    let md = import.model_description();
+    let vr = |name: &str| -> Result<u32> {
+        md.model_variable_by_name(name)
+            .map(|v| v.value_reference)
+            .map_err(|e| merr(&format!("variable `{name}`"), e))
+    };
+    let refs = FmuRefs {
+        insertion_depth: vr("insertion_depth")?,
+        roll_angle: vr("roll_angle")?,
+        thrust_force: vr("thrust_force")?,
+        twist_torque: vr("twist_torque")?,
+        handle_force: vr("handle_force")?,
+        handle_torque: vr("handle_torque")?,
+        insertion_depth_actual: vr("insertion_depth_actual")?,
+        roll_angle_actual: vr("roll_angle_actual")?,
+        contact_count: vr("contact_count")?,
+        drive_mode: vr("drive_mode")?,
+        internal_step: vr("internal_step")?,
+        scenario: vr("scenario")?,
+    };
+    let mut inst = import
+        .instantiate_cs("ves-bridge", false, options.logging)
+        .map_err(|e| merr("instantiate", e))?;
+    if let Some(s) = &options.scenario {
+        let c = CString::new(s.as_str())
+            .map_err(|_| BridgeError::Model(format!("scenario name {s:?} contains NUL")))?;
+        inst.set_string(&[refs.scenario], &[c])
+            .map_err(|e| merr("set scenario", e))?;
+    }
+    inst.set_integer(&[refs.drive_mode], &[drive_mode])
+        .map_err(|e| merr(&format!("set drive_mode = {drive_mode}"), e))?;
+    if let Some(h) = options.internal_step_s {
+        inst.set_real(&[refs.internal_step], &[h])
+            .map_err(|e| merr("set internal_step", e))?;
+    }
+    FmiInstance::enter_initialization_mode(&mut inst, None, 0.0, None)
+        .map_err(|e| merr("enter initialization", e))?;
+    FmiInstance::exit_initialization_mode(&mut inst).map_err(|e| merr("exit initialization", e))?;
+    Ok((import, inst, refs))
+}
+
 impl FmuHapticModel {
     /// Import `path`, instantiate for Co-Simulation, set motion drive and `options`, and run
     /// the initialisation (start time 0, no stop time).
     pub fn open(path: &Path, options: &FmuOptions) -> Result<Self> {
-        let import: Fmi2Import = fmi::import::from_path(path)
-            .map_err(|e| merr(&format!("import of {}", path.display()), e))?;
-        let md = import.model_description();
-        let vr = |name: &str| -> Result<u32> {
-            md.model_variable_by_name(name)
-                .map(|v| v.value_reference)
-                .map_err(|e| merr(&format!("variable `{name}`"), e))
-        };
-        let refs = FmuRefs {
-            insertion_depth: vr("insertion_depth")?,
-            roll_angle: vr("roll_angle")?,
-            handle_force: vr("handle_force")?,
-            handle_torque: vr("handle_torque")?,
-            insertion_depth_actual: vr("insertion_depth_actual")?,
-            contact_count: vr("contact_count")?,
-            drive_mode: vr("drive_mode")?,
-            internal_step: vr("internal_step")?,
-            scenario: vr("scenario")?,
-        };
-        let mut inst = import
-            .instantiate_cs("ves-bridge", false, options.logging)
-            .map_err(|e| merr("instantiate", e))?;
-        if let Some(s) = &options.scenario {
-            let c = CString::new(s.as_str())
-                .map_err(|_| BridgeError::Model(format!("scenario name {s:?} contains NUL")))?;
-            inst.set_string(&[refs.scenario], &[c])
-                .map_err(|e| merr("set scenario", e))?;
-        }
-        inst.set_integer(&[refs.drive_mode], &[1])
-            .map_err(|e| merr("set drive_mode = 1", e))?;
-        if let Some(h) = options.internal_step_s {
-            inst.set_real(&[refs.internal_step], &[h])
-                .map_err(|e| merr("set internal_step", e))?;
-        }
-        FmiInstance::enter_initialization_mode(&mut inst, None, 0.0, None)
-            .map_err(|e| merr("enter initialization", e))?;
-        FmiInstance::exit_initialization_mode(&mut inst)
-            .map_err(|e| merr("exit initialization", e))?;
+        let (import, mut inst, refs) = open_instance(path, options, 1)?;
         let mut v = [0.0; 2];
         inst.get_real(&[refs.insertion_depth, refs.internal_step], &mut v)
             .map_err(|e| merr("get insertion_depth", e))?;
@@ -278,5 +305,133 @@ impl HapticModel for FmuHapticModel {
             damping_n_s_per_m: 0.0,
             roll_damping_nm_s_per_rad: 0.0,
         })
+    }
+}
+
+/// Outputs of the force-driven FMU after a step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ForceModelOutputs {
+    /// FMU time \[s\].
+    pub t_s: f64,
+    /// `insertion_depth_actual` \[m\] (absolute: scope length beyond the anus).
+    pub depth_m: f64,
+    /// `roll_angle_actual` \[rad\].
+    pub roll_rad: f64,
+    /// `handle_force` \[N\] (hand on handle, positive pushing in).
+    pub handle_force_n: f64,
+    /// `handle_torque` \[N·m\].
+    pub handle_torque_nm: f64,
+    /// `contact_count`.
+    pub contact_count: f64,
+}
+
+/// The `VesEndoscope` FMU force-driven: thrust and twist in, depth and roll out (see the module
+/// docs).
+pub struct FmuForceModel {
+    // Field order = drop order: the instance before the import that owns the library.
+    inst: InstanceCS,
+    import: Fmi2Import,
+    refs: FmuRefs,
+    path: PathBuf,
+    t_fmu: f64,
+    steps: u64,
+    last: ForceModelOutputs,
+}
+
+impl std::fmt::Debug for FmuForceModel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("FmuForceModel")
+            .field("path", &self.path)
+            .field("refs", &self.refs)
+            .field("t_fmu", &self.t_fmu)
+            .field("steps", &self.steps)
+            .finish_non_exhaustive()
+    }
+}
+
+impl FmuForceModel {
+    /// Import `path`, instantiate for Co-Simulation force-driven (`drive_mode` = 2) with
+    /// `options` (`depth_offset_m` is not used), initialise at t = 0 and read the initial
+    /// outputs.
+    pub fn open(path: &Path, options: &FmuOptions) -> Result<Self> {
+        let (import, inst, refs) = open_instance(path, options, 2)?;
+        let mut m = Self {
+            inst,
+            import,
+            refs,
+            path: path.to_owned(),
+            t_fmu: 0.0,
+            steps: 0,
+            last: ForceModelOutputs::default(),
+        };
+        m.last = m.read_outputs()?;
+        Ok(m)
+    }
+
+    /// The value references in use.
+    pub fn refs(&self) -> FmuRefs {
+        self.refs
+    }
+
+    /// The importer (model description, paths).
+    pub fn import(&self) -> &Fmi2Import {
+        &self.import
+    }
+
+    /// Number of `fmi2DoStep` calls made.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// FMU time \[s\].
+    pub fn time_s(&self) -> f64 {
+        self.t_fmu
+    }
+
+    /// The outputs after initialisation or the last step.
+    pub fn outputs(&self) -> ForceModelOutputs {
+        self.last
+    }
+
+    fn read_outputs(&mut self) -> Result<ForceModelOutputs> {
+        let r = self.refs;
+        let mut y = [0.0; 5];
+        self.inst
+            .get_real(
+                &[
+                    r.insertion_depth_actual,
+                    r.roll_angle_actual,
+                    r.handle_force,
+                    r.handle_torque,
+                    r.contact_count,
+                ],
+                &mut y,
+            )
+            .map_err(|e| merr("get outputs", e))?;
+        Ok(ForceModelOutputs {
+            t_s: self.t_fmu,
+            depth_m: y[0],
+            roll_rad: y[1],
+            handle_force_n: y[2],
+            handle_torque_nm: y[3],
+            contact_count: y[4],
+        })
+    }
+
+    /// Set `thrust_force` \[N\] and `twist_torque` \[N·m\] (held over the step) and
+    /// `fmi2DoStep` from the FMU's current time by `h_s`; returns the outputs at the new time.
+    pub fn step(&mut self, thrust_n: f64, twist_nm: f64, h_s: f64) -> Result<ForceModelOutputs> {
+        let r = self.refs;
+        self.inst
+            .set_real(&[r.thrust_force, r.twist_torque], &[thrust_n, twist_nm])
+            .map_err(|e| merr("set thrust/twist", e))?;
+        self.inst
+            .do_step(self.t_fmu, h_s, true)
+            .map_err(|e| merr(&format!("doStep at t = {:.6} s", self.t_fmu), e))?;
+        self.steps += 1;
+        // Sum on the same grid as a master does (t_k = t_{k-1} + h).
+        self.t_fmu += h_s;
+        self.last = self.read_outputs()?;
+        Ok(self.last)
     }
 }

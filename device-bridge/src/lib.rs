@@ -32,7 +32,12 @@
 //!   torque ramp-down; real-time set-up in [`rt`] (SCHED_FIFO, mlockall, reported).
 //! * The endoscope FMU as a [`HapticModel`]: `fmu::FmuHapticModel` (cargo feature `fmu`, on
 //!   by default) loads `VesEndoscope.fmu` through the `fmi` crate's importer and builds the
-//!   [`LocalModel`] from `fmi2GetDirectionalDerivative`.
+//!   [`LocalModel`] from `fmi2GetDirectionalDerivative`; `fmu::FmuForceModel` runs it
+//!   force-driven for the model mode.
+//! * Co-simulation: `ssp::build_ssp` (feature `ssp`) writes `VesRigSystem.ssp` (VesEndoscope +
+//!   VesRig + VesController); `lockstep::run_lockstep` runs the same system with the bridge's
+//!   own parts (virtual rig, host controller, the FMU through the importer) under the same
+//!   Jacobi timing, without a wall clock, for comparison.
 //!
 //! # The bridge loop in a few lines
 //!
@@ -85,6 +90,8 @@ pub mod safety;
 pub mod script;
 pub mod sensor;
 pub mod servo;
+#[cfg(feature = "ssp")]
+pub mod ssp;
 pub mod transport;
 pub mod virtual_rig;
 

@@ -1,0 +1,478 @@
+//! `VesRigSystem.ssp`: the SSP 1.0 system wiring `VesEndoscope` + `VesRig` + `VesController`
+//! (cargo feature `ssp`, on by default; `ves fmu build` writes it next to the FMUs).
+//!
+//! The system is the paper's §4.1 loop in **model mode** (controller `mode` = 4):
+//!
+//! ```text
+//!   Rig.encoder_counts[1..2], Rig.force_raw[1..6] ──► Controller (zero, tare, filters, servo)
+//!   Controller.thrust_force / twist_torque (measured hand load) ──► Endoscope (force-driven)
+//!   Endoscope.insertion_depth_actual / roll_angle_actual ──► Controller.model_depth / model_roll
+//!   Controller.motor_voltage[1..2] ──► Rig
+//! ```
+//!
+//! plus the impedance-mode signals (`Endoscope.handle_force/handle_torque` →
+//! `Controller.model_force/model_torque`), which model mode does not read. The connection table
+//! is [`CONNECTIONS`]; extra, unconnected output connectors ([`RECORDED_OUTPUTS`]) make fmpy
+//! record the rig's true scope state and the controller's status. Every connector name is looked
+//! up in the FMU's `modelDescription.xml`: a missing variable, a wrong causality or mismatched
+//! types are errors naming the component, the FMU and the variable.
+//!
+//! **Parameter bindings.** Each component carries an inline `ssv:ParameterSet` with the
+//! parameters that select the model-mode system ([`PARAMETERS`]; they equal the FMUs' start
+//! values). fmpy 0.3.32 reads them but does not apply them (`python -m fmpy.ssp.simulate` applies
+//! none; only `fmpy.ssp.simulation.simulate_ssp(..., parameter_set=...)` does, and only
+//! Real/Integer/Boolean ones), so the system runs as intended with every FMU at its defaults.
+//!
+//! **Master semantics** (what `tests/python/test_ssp.py` compares against
+//! [`crate::lockstep`]): fmpy is a Jacobi master — all connectors start at 0.0, every component
+//! steps from `t` to `t + h` with the values its inputs' sources produced at the end of the
+//! previous step, so each connection delays its signal by one communication step.
+//!
+//! The archive is deterministic: entries sorted by name, fixed timestamps, the FMUs stored
+//! (they are compressed already), the `.ssd` deflated.
+
+use std::collections::BTreeMap;
+use std::io::{Read as _, Write as _};
+use std::path::{Path, PathBuf};
+
+use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
+use quick_xml::Writer;
+use ves_modeldescription::{Causality, ModelDescription, ScalarType};
+
+/// Components: (SSD element name, FMU model identifier = file stem in `resources/`).
+pub const COMPONENTS: [(&str, &str); 3] = [
+    ("Endoscope", "VesEndoscope"),
+    ("Rig", "VesRig"),
+    ("Controller", "VesController"),
+];
+
+/// File name of the system.
+pub const SSP_FILE_NAME: &str = "VesRigSystem.ssp";
+
+/// One connection: (start element, start variable, end element, end variable).
+pub type Connection = (&'static str, &'static str, &'static str, &'static str);
+
+/// The model-mode loop (see the module docs), then the impedance-mode signals.
+pub const CONNECTIONS: &[Connection] = &[
+    (
+        "Rig",
+        "encoder_counts[1]",
+        "Controller",
+        "encoder_counts[1]",
+    ),
+    (
+        "Rig",
+        "encoder_counts[2]",
+        "Controller",
+        "encoder_counts[2]",
+    ),
+    ("Rig", "force_raw[1]", "Controller", "force_raw[1]"),
+    ("Rig", "force_raw[2]", "Controller", "force_raw[2]"),
+    ("Rig", "force_raw[3]", "Controller", "force_raw[3]"),
+    ("Rig", "force_raw[4]", "Controller", "force_raw[4]"),
+    ("Rig", "force_raw[5]", "Controller", "force_raw[5]"),
+    ("Rig", "force_raw[6]", "Controller", "force_raw[6]"),
+    ("Controller", "motor_voltage[1]", "Rig", "motor_voltage[1]"),
+    ("Controller", "motor_voltage[2]", "Rig", "motor_voltage[2]"),
+    ("Controller", "thrust_force", "Endoscope", "thrust_force"),
+    ("Controller", "twist_torque", "Endoscope", "twist_torque"),
+    (
+        "Endoscope",
+        "insertion_depth_actual",
+        "Controller",
+        "model_depth",
+    ),
+    ("Endoscope", "roll_angle_actual", "Controller", "model_roll"),
+    // Impedance mode (controller `mode` = 3) renders these; model mode ignores them.
+    ("Endoscope", "handle_force", "Controller", "model_force"),
+    ("Endoscope", "handle_torque", "Controller", "model_torque"),
+];
+
+/// Output connectors declared without a connection, so that masters record them.
+pub const RECORDED_OUTPUTS: &[(&str, &str)] = &[
+    ("Rig", "scope_depth"),
+    ("Rig", "scope_roll"),
+    ("Rig", "scope_velocity"),
+    ("Rig", "scope_force"),
+    ("Rig", "scope_torque"),
+    ("Rig", "hand_applied_force"),
+    ("Rig", "hand_applied_torque"),
+    ("Rig", "slipping_rollers"),
+    ("Controller", "insertion_depth"),
+    ("Controller", "roll_angle"),
+    ("Controller", "fault"),
+    ("Controller", "enabled"),
+];
+
+/// A parameter value of a binding.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ParamValue {
+    /// `ssv:Integer`.
+    Integer(i32),
+    /// `ssv:Real`.
+    Real(f64),
+    /// `ssv:Boolean`.
+    Boolean(bool),
+}
+
+/// Inline parameter bindings: (element, variable, value). They select the model-mode system and
+/// equal the FMUs' defaults (fmpy 0.3.32 ignores them, see the module docs).
+pub const PARAMETERS: &[(&str, &str, ParamValue)] = &[
+    ("Endoscope", "drive_mode", ParamValue::Integer(2)),
+    ("Rig", "hand_mode", ParamValue::Integer(0)),
+    ("Controller", "mode", ParamValue::Integer(4)),
+];
+
+/// Error of [`build_ssp`] / [`system_structure_xml`].
+#[derive(Debug, thiserror::Error)]
+pub enum SspError {
+    /// An FMU could not be read.
+    #[error("cannot read {path}: {msg}")]
+    Fmu {
+        /// The FMU.
+        path: PathBuf,
+        /// What went wrong.
+        msg: String,
+    },
+    /// A connector or parameter does not match the FMU's model description.
+    #[error("{0}")]
+    Variable(String),
+    /// Writing the archive failed.
+    #[error("writing {path}: {msg}")]
+    Write {
+        /// The output.
+        path: PathBuf,
+        /// What went wrong.
+        msg: String,
+    },
+}
+
+/// What [`build_ssp`] wrote.
+#[derive(Debug, Clone)]
+pub struct SspReport {
+    /// The archive.
+    pub path: PathBuf,
+    /// Its size \[bytes\].
+    pub bytes: u64,
+    /// Entry names, in archive order.
+    pub entries: Vec<String>,
+    /// Number of connections.
+    pub connections: usize,
+}
+
+/// Base type of a connector.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Ty {
+    Real,
+    Integer,
+    Boolean,
+    String,
+}
+
+impl Ty {
+    fn tag(self) -> &'static str {
+        match self {
+            Ty::Real => "ssc:Real",
+            Ty::Integer => "ssc:Integer",
+            Ty::Boolean => "ssc:Boolean",
+            Ty::String => "ssc:String",
+        }
+    }
+}
+
+/// The model descriptions of the three components, by element name.
+pub type Descriptions = BTreeMap<&'static str, ModelDescription>;
+
+/// Read `modelDescription.xml` from an FMU archive.
+pub fn read_model_description(fmu: &Path) -> Result<ModelDescription, SspError> {
+    let e = |msg: String| SspError::Fmu {
+        path: fmu.to_owned(),
+        msg,
+    };
+    let file = std::fs::File::open(fmu).map_err(|x| e(x.to_string()))?;
+    let mut zip = zip::ZipArchive::new(file).map_err(|x| e(x.to_string()))?;
+    let mut xml = String::new();
+    zip.by_name("modelDescription.xml")
+        .map_err(|x| e(format!("modelDescription.xml: {x}")))?
+        .read_to_string(&mut xml)
+        .map_err(|x| e(format!("modelDescription.xml: {x}")))?;
+    ModelDescription::from_xml_str(&xml).map_err(|x| e(format!("modelDescription.xml: {x}")))
+}
+
+fn model_identifier(element: &str) -> &'static str {
+    COMPONENTS
+        .iter()
+        .find(|c| c.0 == element)
+        .map_or("?", |c| c.1)
+}
+
+/// Look a variable up; check causality and CS support.
+fn lookup(
+    mds: &Descriptions,
+    element: &str,
+    var: &str,
+    want: Causality,
+    role: &str,
+) -> Result<Ty, SspError> {
+    let md = mds.get(element).ok_or_else(|| {
+        SspError::Variable(format!("no model description for component `{element}`"))
+    })?;
+    let fmu = model_identifier(element);
+    let v = md
+        .model_variables
+        .iter()
+        .find(|v| v.name == var)
+        .ok_or_else(|| {
+            SspError::Variable(format!(
+                "{fmu}.fmu has no variable `{var}` (needed as {role} of component `{element}`)"
+            ))
+        })?;
+    if v.causality != want {
+        return Err(SspError::Variable(format!(
+            "{fmu}.fmu variable `{var}` has causality {:?}, but the {role} of component \
+             `{element}` needs {want:?}",
+            v.causality
+        )));
+    }
+    Ok(match v.ty {
+        ScalarType::Real(_) => Ty::Real,
+        ScalarType::Integer(_) => Ty::Integer,
+        ScalarType::Boolean(_) => Ty::Boolean,
+        ScalarType::String(_) => Ty::String,
+    })
+}
+
+type Xw = Writer<Vec<u8>>;
+
+fn xml_err(e: impl std::fmt::Display) -> SspError {
+    SspError::Variable(format!("XML writer: {e}"))
+}
+
+fn start(w: &mut Xw, name: &str, attrs: &[(&str, &str)]) -> Result<(), SspError> {
+    let mut t = BytesStart::new(name);
+    for a in attrs {
+        t.push_attribute(*a);
+    }
+    w.write_event(Event::Start(t)).map_err(xml_err)
+}
+
+fn empty(w: &mut Xw, name: &str, attrs: &[(&str, &str)]) -> Result<(), SspError> {
+    let mut t = BytesStart::new(name);
+    for a in attrs {
+        t.push_attribute(*a);
+    }
+    w.write_event(Event::Empty(t)).map_err(xml_err)
+}
+
+fn end(w: &mut Xw, name: &str) -> Result<(), SspError> {
+    w.write_event(Event::End(BytesEnd::new(name)))
+        .map_err(xml_err)
+}
+
+/// The `SystemStructure.ssd` document for the given model descriptions (checked against them).
+pub fn system_structure_xml(mds: &Descriptions) -> Result<String, SspError> {
+    // Connectors per element, in first-use order: (name, kind, type).
+    let mut connectors: BTreeMap<&str, Vec<(&str, &str, Ty)>> = BTreeMap::new();
+    let mut add = |el: &'static str, var: &'static str, kind: &'static str, ty: Ty| {
+        let list = connectors.entry(el).or_default();
+        if !list.iter().any(|c| c.0 == var) {
+            list.push((var, kind, ty));
+        }
+    };
+    for &(se, sv, ee, ev) in CONNECTIONS {
+        let ts = lookup(mds, se, sv, Causality::Output, "connection start")?;
+        let te = lookup(mds, ee, ev, Causality::Input, "connection end")?;
+        if ts != te {
+            return Err(SspError::Variable(format!(
+                "connection {se}.{sv} → {ee}.{ev}: type {ts:?} does not match {te:?}"
+            )));
+        }
+        add(se, sv, "output", ts);
+        add(ee, ev, "input", te);
+    }
+    for &(el, var) in RECORDED_OUTPUTS {
+        let t = lookup(mds, el, var, Causality::Output, "recorded output")?;
+        add(el, var, "output", t);
+    }
+    for &(el, var, val) in PARAMETERS {
+        let t = lookup(mds, el, var, Causality::Parameter, "parameter binding")?;
+        let ok = matches!(
+            (t, val),
+            (Ty::Integer, ParamValue::Integer(_))
+                | (Ty::Real, ParamValue::Real(_))
+                | (Ty::Boolean, ParamValue::Boolean(_))
+        );
+        if !ok {
+            return Err(SspError::Variable(format!(
+                "parameter {el}.{var}: binding {val:?} does not match the FMU's type {t:?}"
+            )));
+        }
+    }
+
+    let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
+    w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))
+        .map_err(xml_err)?;
+    start(
+        &mut w,
+        "ssd:SystemStructureDescription",
+        &[
+            (
+                "xmlns:ssc",
+                "http://ssp-standard.org/SSP1/SystemStructureCommon",
+            ),
+            (
+                "xmlns:ssd",
+                "http://ssp-standard.org/SSP1/SystemStructureDescription",
+            ),
+            (
+                "xmlns:ssv",
+                "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+            ),
+            ("version", "1.0"),
+            ("name", "VesRigSystem"),
+            (
+                "description",
+                "VES-II rig in model mode: VesController drives VesRig from the force-driven \
+                 VesEndoscope's position (paper section 4.1)",
+            ),
+            ("generationTool", "ves fmu build"),
+        ],
+    )?;
+    start(&mut w, "ssd:System", &[("name", "VesRigSystem")])?;
+    start(&mut w, "ssd:Elements", &[])?;
+    for (el, fmu) in COMPONENTS {
+        let source = format!("resources/{fmu}.fmu");
+        start(
+            &mut w,
+            "ssd:Component",
+            &[
+                ("name", el),
+                ("type", "application/x-fmu-sharedlibrary"),
+                ("source", &source),
+            ],
+        )?;
+        start(&mut w, "ssd:Connectors", &[])?;
+        for (name, kind, ty) in connectors.get(el).map(Vec::as_slice).unwrap_or(&[]) {
+            start(&mut w, "ssd:Connector", &[("name", name), ("kind", kind)])?;
+            empty(&mut w, ty.tag(), &[])?;
+            end(&mut w, "ssd:Connector")?;
+        }
+        end(&mut w, "ssd:Connectors")?;
+        let params: Vec<_> = PARAMETERS.iter().filter(|p| p.0 == el).collect();
+        if !params.is_empty() {
+            start(&mut w, "ssd:ParameterBindings", &[])?;
+            start(&mut w, "ssd:ParameterBinding", &[])?;
+            start(&mut w, "ssd:ParameterValues", &[])?;
+            start(
+                &mut w,
+                "ssv:ParameterSet",
+                &[("version", "1.0"), ("name", &format!("{el}Parameters"))],
+            )?;
+            start(&mut w, "ssv:Parameters", &[])?;
+            for (_, var, val) in params {
+                start(&mut w, "ssv:Parameter", &[("name", var)])?;
+                let (tag, v) = match val {
+                    ParamValue::Integer(i) => ("ssv:Integer", i.to_string()),
+                    ParamValue::Real(x) => ("ssv:Real", format!("{x:?}")),
+                    ParamValue::Boolean(b) => ("ssv:Boolean", b.to_string()),
+                };
+                empty(&mut w, tag, &[("value", &v)])?;
+                end(&mut w, "ssv:Parameter")?;
+            }
+            end(&mut w, "ssv:Parameters")?;
+            end(&mut w, "ssv:ParameterSet")?;
+            end(&mut w, "ssd:ParameterValues")?;
+            end(&mut w, "ssd:ParameterBinding")?;
+            end(&mut w, "ssd:ParameterBindings")?;
+        }
+        end(&mut w, "ssd:Component")?;
+    }
+    end(&mut w, "ssd:Elements")?;
+    start(&mut w, "ssd:Connections", &[])?;
+    for (se, sv, ee, ev) in CONNECTIONS {
+        empty(
+            &mut w,
+            "ssd:Connection",
+            &[
+                ("startElement", se),
+                ("startConnector", sv),
+                ("endElement", ee),
+                ("endConnector", ev),
+            ],
+        )?;
+    }
+    end(&mut w, "ssd:Connections")?;
+    end(&mut w, "ssd:System")?;
+    empty(
+        &mut w,
+        "ssd:DefaultExperiment",
+        &[("startTime", "0"), ("stopTime", "6")],
+    )?;
+    end(&mut w, "ssd:SystemStructureDescription")?;
+    let mut s = String::from_utf8(w.into_inner()).map_err(xml_err)?;
+    s.push('\n');
+    Ok(s)
+}
+
+/// Read the three FMUs from `fmu_dir` (`<id>.fmu`), check the connection table against their
+/// model descriptions and write `out` (`VesRigSystem.ssp`) via a temporary file and rename.
+pub fn build_ssp(fmu_dir: &Path, out: &Path) -> Result<SspReport, SspError> {
+    let mut mds = Descriptions::new();
+    let mut files = Vec::new();
+    for (el, id) in COMPONENTS {
+        let p = fmu_dir.join(format!("{id}.fmu"));
+        mds.insert(el, read_model_description(&p)?);
+        let bytes = std::fs::read(&p).map_err(|e| SspError::Fmu {
+            path: p.clone(),
+            msg: e.to_string(),
+        })?;
+        files.push((format!("resources/{id}.fmu"), bytes));
+    }
+    let ssd = system_structure_xml(&mds)?;
+    let mut entries = vec![("SystemStructure.ssd".to_owned(), ssd.into_bytes())];
+    entries.extend(files);
+    entries.sort_by(|a, b| a.0.cmp(&b.0));
+    write_zip(&entries, out)?;
+    let bytes = std::fs::metadata(out).map(|m| m.len()).unwrap_or(0);
+    Ok(SspReport {
+        path: out.to_owned(),
+        bytes,
+        entries: entries.into_iter().map(|e| e.0).collect(),
+        connections: CONNECTIONS.len(),
+    })
+}
+
+/// Deterministic zip: given order, fixed timestamps, mode 0644; `.fmu` entries stored, others
+/// deflated.
+fn write_zip(entries: &[(String, Vec<u8>)], out: &Path) -> Result<(), SspError> {
+    use zip::write::SimpleFileOptions;
+    use zip::{CompressionMethod, DateTime, ZipWriter};
+    let werr = |msg: String| SspError::Write {
+        path: out.to_owned(),
+        msg,
+    };
+    if let Some(dir) = out.parent() {
+        std::fs::create_dir_all(dir).map_err(|e| werr(e.to_string()))?;
+    }
+    let tmp = out.with_extension("ssp.tmp");
+    let file = std::fs::File::create(&tmp).map_err(|e| werr(e.to_string()))?;
+    let mut zip = ZipWriter::new(std::io::BufWriter::new(file));
+    for (name, data) in entries {
+        let method = if name.ends_with(".fmu") {
+            CompressionMethod::Stored
+        } else {
+            CompressionMethod::Deflated
+        };
+        let opts = SimpleFileOptions::default()
+            .compression_method(method)
+            .last_modified_time(DateTime::DEFAULT)
+            .unix_permissions(0o644);
+        zip.start_file(name.as_str(), opts)
+            .map_err(|e| werr(e.to_string()))?;
+        zip.write_all(data).map_err(|e| werr(e.to_string()))?;
+    }
+    let mut w = zip.finish().map_err(|e| werr(e.to_string()))?;
+    w.flush().map_err(|e| werr(e.to_string()))?;
+    drop(w);
+    std::fs::rename(&tmp, out).map_err(|e| werr(e.to_string()))
+}
