@@ -35,16 +35,35 @@ fn conic_programs_agree_with_an_independent_solver() {
             a.objective_rel
         );
         assert!(
-            a.x_rel <= crosscheck::SOLUTION_TOL,
+            a.x_rel <= crosscheck::PRIMAL_TOL,
             "{}: x {}",
             a.label,
             a.x_rel
         );
         assert!(
-            a.impulse_rel <= crosscheck::SOLUTION_TOL,
+            a.impulse_rel <= crosscheck::TOL,
             "{}: impulses {}",
             a.label,
             a.impulse_rel
+        );
+        // The solution the simulation used (not only the posed program).
+        assert!(
+            a.run_objective_rel <= crosscheck::TOL,
+            "{}: as-run objective {}",
+            a.label,
+            a.run_objective_rel
+        );
+        assert!(
+            a.run_impulse_rel <= crosscheck::TOL,
+            "{}: as-run impulses {}",
+            a.label,
+            a.run_impulse_rel
+        );
+        assert!(
+            a.run_x_rel <= crosscheck::PRIMAL_TOL,
+            "{}: as-run x {}",
+            a.label,
+            a.run_x_rel
         );
     }
 }

@@ -1539,10 +1539,13 @@ impl Simulation {
             // making a step depend on the history of the solver object; off, a step depends
             // only on (state, inputs, h), so a restored state reproduces a run bit for bit.
             .equilibrate_enable(false)
-            // The scaled objectives are small (1e-5..1e-3): a tight duality gap keeps the
-            // impulses accurate (cross-checked against ECOS by the validation suite).
-            .tol_gap_abs(1e-10)
-            .tol_gap_rel(1e-10)
+            // The scaled objectives are small (1e-5..1e-3) and Clarabel's relative gap is
+            // |gap| / max(1, |objective|), i.e. absolute here: 1e-12 keeps objective and impulses
+            // within ~1e-6 relative of an independent solver (validation `solver_crosscheck`:
+            // as run vs cvxpy + ECOS, objective 3e-8, impulses 1.3e-6), for ~1 more interior-point
+            // iteration per step than 1e-10 (16.9 vs 15.9 on the default scenario).
+            .tol_gap_abs(1e-12)
+            .tol_gap_rel(1e-12)
             .build()
             .expect("valid Clarabel settings")
     }

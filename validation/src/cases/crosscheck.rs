@@ -18,12 +18,13 @@ use crate::plot::{draw_panels, Panel, Scale, Series, PALETTE};
 /// The Python script (`validation/scripts/crosscheck.py`).
 pub const SCRIPT: &str = include_str!("../../scripts/crosscheck.py");
 
-/// Relative agreement required of the objective.
+/// Relative agreement required of the objective and of the contact impulses (the cone duals).
 pub const TOL: f64 = 1e-5;
-/// Relative agreement required of the solution vectors (primal and impulses). The programs
-/// have λ_min(P) ~ 1e-4 (weakly constrained directions), so an objective accurate to δ pins x
-/// only to ~sqrt(2δ/λ_min): ECOS, whose gap bottoms out near 1e-12, cannot certify 1e-5.
-pub const SOLUTION_TOL: f64 = 1e-3;
+/// Relative agreement required of the primal solution (node coordinates, roll angles and
+/// slot variables, scaled). The programs have λ_min(P) ~ 1e-6…1e-4 (weakly constrained
+/// directions of an unloaded scope), so the primal is the least well conditioned part of the
+/// answer; it is held to 1e-4 and reported.
+pub const PRIMAL_TOL: f64 = 1e-4;
 
 /// The venv's Python: `$VES_PYTHON`, else `.venv/bin/python` in the source checkout's root or
 /// in the current directory or one of its parents.
@@ -95,6 +96,7 @@ struct Independent {
     x: Vec<f64>,
     z: Vec<f64>,
     stationarity_residual: f64,
+    ecos_tolerance: f64,
 }
 
 /// Floor of the impulse norm in the relative comparison (scaled units; loaded contacts give
@@ -150,8 +152,8 @@ pub fn resolve_tight(p: &ConicProblem) -> Result<Solution> {
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
         .presolve_enable(false)
-        .tol_gap_abs(1e-12)
-        .tol_gap_rel(1e-12)
+        .tol_gap_abs(1e-14)
+        .tol_gap_rel(1e-14)
         .max_iter(200)
         .build()
         .map_err(|e| anyhow::anyhow!("{e:?}"))?;
@@ -202,6 +204,8 @@ pub struct Agreement {
     pub run_gap_rel: f64,
     pub status: String,
     pub residual: f64,
+    /// ECOS abstol = reltol = feastol that ECOS reported as met.
+    pub ecos_tolerance: f64,
 }
 
 /// Exports the samples into `dir`, runs the independent solver, compares.
@@ -252,6 +256,7 @@ pub fn cross_check(python: &Path, dir: &Path, samples: &[Sample]) -> Result<Vec<
                 run_gap_rel: relative_gap(p),
                 status: i.status.clone(),
                 residual: i.stationarity_residual,
+                ecos_tolerance: i.ecos_tolerance,
             })
         })
         .collect()
@@ -284,35 +289,43 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutput> {
         TOL,
     ));
     m.push(Metric::at_most(
-        "posed program, ECOS vs Clarabel (tight re-solve): primal x (2-norm; conditioning-limited, see note)",
+        "posed program, ECOS vs Clarabel (tight re-solve): primal x (2-norm)",
         worst(|a| a.x_rel),
         "",
-        SOLUTION_TOL,
+        PRIMAL_TOL,
     ));
     m.push(Metric::at_most(
-        "posed program, ECOS vs Clarabel (tight re-solve): impulses (2-norm; conditioning-limited, see note)",
+        "posed program, ECOS vs Clarabel (tight re-solve): impulses (2-norm)",
         worst(|a| a.impulse_rel),
         "",
-        SOLUTION_TOL,
+        TOL,
     ));
-    m.push(Metric::info(
+    m.push(Metric::at_most(
         "as run, ECOS vs the simulation's Clarabel solution: objective",
         worst(|a| a.run_objective_rel),
         "",
+        TOL,
     ));
-    m.push(Metric::info(
+    m.push(Metric::at_most(
         "as run, ECOS vs the simulation's Clarabel solution: primal x (2-norm)",
         worst(|a| a.run_x_rel),
         "",
+        PRIMAL_TOL,
     ));
-    m.push(Metric::info(
+    m.push(Metric::at_most(
         "as run, ECOS vs the simulation's Clarabel solution: impulses (2-norm)",
         worst(|a| a.run_impulse_rel),
         "",
+        TOL,
     ));
     m.push(Metric::info(
         "as run: largest relative duality gap sᵀz/|objective| of Clarabel's solution",
         worst(|a| a.run_gap_rel),
+        "",
+    ));
+    m.push(Metric::info(
+        "loosest ECOS tolerance needed (abstol = reltol = feastol)",
+        worst(|a| a.ecos_tolerance),
         "",
     ));
     m.push(Metric::flag(
@@ -320,13 +333,16 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutput> {
         ag.iter().all(|a| a.status == "optimal"),
     ));
     out.notes.push(format!(
-        "Independent solver: cvxpy + ECOS via `{}`; programs and results in `crosscheck/`. Impulses are compared in the \
-         solver's scaled units (as posed to Clarabel), relative with a norm floor of 1e-6 (programs without contacts). \
-         \"Posed program\" re-solves each exported program with Clarabel at 1e-12 gap tolerances; \"as run\" \
-         compares with the solution the simulation used (Clarabel defaults, absolute gap 1e-8): the scaled objectives are \
-         only 1e-5…1e-3, so an absolute gap of ~1e-9 leaves relative errors above 1e-5 — the physics core should tighten \
-         tol_gap_abs/tol_gap_rel (or scale the objective to O(1)). Solution vectors are held to 1e-3, not 1e-5: with \
-         λ_min(P) ~ 1e-4 an objective accurate to δ fixes x only to ~sqrt(2δ/λ_min), which bounds what ECOS can certify.",
+        "Independent solver: cvxpy + ECOS via `{}`; programs and results in `crosscheck/`. The independent side \
+         rebuilds each exported program, writes 1/2 xᵀPx as 1/2 |Lᵀx|² with its own Cholesky factor, scales the \
+         objective by 1/|f*| of the unconstrained minimum f* = −qᵀP⁻¹q/2 (ECOS's tolerances are absolute and the \
+         programs' objectives are only 1e-5…1e-3) and solves at the tightest of 1e-11/1e-10/1e-9 that ECOS reports \
+         as met. Impulses are compared in the solver's scaled units (as posed to Clarabel), relative with a norm \
+         floor of 1e-6 (programs without contacts). \"Posed program\" re-solves each exported program with Clarabel \
+         at 1e-14 gap tolerances; \"as run\" compares with the solution the simulation itself used (the physics \
+         core's settings: absolute and relative gap 1e-12, feasibility 1e-8). Both are held to 1e-5 for objective and \
+         impulses and to 1e-4 for the primal (the least well conditioned part: λ_min(P) ~ 1e-6…1e-4 in the weakly \
+         constrained directions of an unloaded scope).",
         python.display()
     ));
     out.files.push("crosscheck/independent.json".into());
