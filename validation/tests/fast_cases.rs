@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use ves_validation::cases::{fig12, fig8};
+use ves_validation::cases::{fig12, fig8, seed2};
 use ves_validation::golden::{self, Tol};
 use ves_validation::trace::run_scenario;
 use ves_validation::{run_selected, select, Ctx, Status};
@@ -48,6 +48,38 @@ fn fig12_golden_and_behaviour() {
     assert!(a.v_bend_min / a.v_approach <= 0.7);
     assert!(a.min_after_turn / a.peak <= 0.75);
     assert!(a.s_tip_final > a.bend.1);
+}
+
+/// Seed 2 golden (10-element scope, rigid S colon, 20,000 dynamic steps) at 0.1 s resolution:
+/// forces within 0.01 N + 2 % of the column peak, positions within 0.5 mm + 1 %; plus the
+/// case's own physical checks (no solver failure, tip stays in the lumen).
+#[test]
+fn seed2_golden() {
+    let tr = seed2::trace().unwrap();
+    assert_eq!(tr.steps, 20_000);
+    assert_eq!(tr.stats.failures, 0);
+    let path = out_dir("golden").join("seed2.csv");
+    seed2::write_series_csv(&path, &tr, 0.1).unwrap();
+    let new = std::fs::read_to_string(&path).unwrap();
+    let worst = golden::check("seed2.csv", &new, |col| match col {
+        "push_force" | "colon_axial_force" => Tol {
+            abs: 1e-2,
+            rel: 2e-2,
+        },
+        "time" => Tol {
+            abs: 1e-9,
+            rel: 0.0,
+        },
+        _ => Tol {
+            abs: 5e-4,
+            rel: 1e-2,
+        },
+    })
+    .unwrap();
+    eprintln!(
+        "seed2 golden: worst deviation {:.1} % of the tolerance",
+        100.0 * worst
+    );
 }
 
 /// The fast cases through the runner (report, plots, pass/fail).
