@@ -1,7 +1,8 @@
 //! Packaging: the `VesEndoscope.fmu` archive.
 //!
-//! Layout (a deterministic zip: entries sorted by name, timestamps fixed at 1980-01-01 00:00,
-//! permissions 0644 / 0755 for the binary, deflate):
+//! Layout (a deterministic zip written by the shared [`ves_fmi_export::package`] writer:
+//! entries sorted by name, timestamps fixed at 1980-01-01 00:00, permissions 0644 / 0755 for
+//! the binary, deflate):
 //!
 //! ```text
 //! modelDescription.xml
@@ -17,13 +18,10 @@
 //! binary produces.
 
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
+use ves_fmi_export::package::{self as pkg, perr, FmuArchive};
 use ves_fmi_export::{FmuKind, FmuModel, InstantiateContext, Logger, StepResult};
-use zip::write::SimpleFileOptions;
-use zip::{CompressionMethod, DateTime, ZipWriter};
 
 use crate::vars::{self, vr};
 use crate::Endoscope;
@@ -60,21 +58,12 @@ pub const REFERENCE_VARIABLES: &[&str] = &[
     "colon_axial_force",
 ];
 
-/// Error of the packaging step.
-#[derive(Debug)]
-pub struct PackageError(pub String);
+pub use ves_fmi_export::package::PackageError;
 
-impl std::fmt::Display for PackageError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for PackageError {}
-
-fn perr(msg: impl Into<String>) -> PackageError {
-    PackageError(msg.into())
-}
+/// Cargo package name of the FMU crate.
+pub const CRATE_NAME: &str = "ves-endoscope-fmu";
+/// Stem of the shared library cargo builds (`libves_endoscope_fmu.so`).
+pub const LIB_STEM: &str = "ves_endoscope_fmu";
 
 /// What [`build_fmu`] wrote.
 #[derive(Debug, Clone)]
@@ -147,25 +136,10 @@ pub fn reference_csv() -> Result<String, PackageError> {
     Ok(csv)
 }
 
-/// The files of the archive as `(name, bytes, mode)`, sorted by name.
-pub fn archive_entries(library: &Path) -> Result<Vec<(String, Vec<u8>, u32)>, PackageError> {
-    let so = std::fs::read(library).map_err(|err| {
-        perr(format!(
-            "cannot read FMU binary {}: {err}",
-            library.display()
-        ))
-    })?;
-    let mut entries: Vec<(String, Vec<u8>, u32)> = vec![
-        (
-            "modelDescription.xml".into(),
-            vars::model_description_xml().into_bytes(),
-            0o644,
-        ),
-        (
-            format!("binaries/linux64/{}.so", vars::MODEL_IDENTIFIER),
-            so,
-            0o755,
-        ),
+/// The archive description: modelDescription.xml, the binary `library`
+/// (`libves_endoscope_fmu.so`), documentation, reference result and scenarios.
+pub fn archive(library: &Path) -> Result<FmuArchive, PackageError> {
+    let mut extra: Vec<(String, Vec<u8>, u32)> = vec![
         (
             "documentation/index.html".into(),
             vars::documentation_html().into_bytes(),
@@ -185,131 +159,56 @@ pub fn archive_entries(library: &Path) -> Result<Vec<(String, Vec<u8>, u32)>, Pa
         ),
     ];
     for (name, text) in EXAMPLE_SCENARIOS {
-        entries.push((format!("resources/{name}"), text.as_bytes().to_vec(), 0o644));
+        extra.push((format!("resources/{name}"), text.as_bytes().to_vec(), 0o644));
     }
-    entries.sort_by(|a, b| a.0.cmp(&b.0));
-    Ok(entries)
+    Ok(FmuArchive {
+        model_identifier: vars::MODEL_IDENTIFIER.into(),
+        model_description_xml: vars::model_description_xml(),
+        library: library.to_owned(),
+        extra,
+    })
+}
+
+/// The files of the archive as `(name, bytes, mode)`, sorted by name.
+pub fn archive_entries(library: &Path) -> Result<Vec<(String, Vec<u8>, u32)>, PackageError> {
+    archive(library)?.entries()
 }
 
 /// Writes the FMU archive to `out` (via a temporary file and rename), from the built shared
 /// library `library` (`libves_endoscope_fmu.so`).
 pub fn build_fmu(library: &Path, out: &Path) -> Result<PackageReport, PackageError> {
-    let entries = archive_entries(library)?;
-    if let Some(dir) = out.parent() {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| perr(format!("cannot create {}: {e}", dir.display())))?;
-    }
-    let tmp = out.with_extension("fmu.tmp");
-    let file = std::fs::File::create(&tmp)
-        .map_err(|e| perr(format!("cannot create {}: {e}", tmp.display())))?;
-    let mut zip = ZipWriter::new(std::io::BufWriter::new(file));
-    let zerr = |e: zip::result::ZipError| perr(format!("writing {}: {e}", tmp.display()));
-    for (name, data, mode) in &entries {
-        let opts = SimpleFileOptions::default()
-            .compression_method(CompressionMethod::Deflated)
-            .last_modified_time(DateTime::DEFAULT)
-            .unix_permissions(*mode);
-        zip.start_file(name.as_str(), opts).map_err(zerr)?;
-        zip.write_all(data)
-            .map_err(|e| perr(format!("writing {name}: {e}")))?;
-    }
-    let mut w = zip.finish().map_err(zerr)?;
-    w.flush()
-        .map_err(|e| perr(format!("writing {}: {e}", tmp.display())))?;
-    drop(w);
-    std::fs::rename(&tmp, out).map_err(|e| {
-        perr(format!(
-            "cannot move {} to {}: {e}",
-            tmp.display(),
-            out.display()
-        ))
-    })?;
-    let bytes = std::fs::metadata(out).map(|m| m.len()).unwrap_or(0);
+    let r = archive(library)?.write(out)?;
     Ok(PackageReport {
-        path: out.to_owned(),
-        bytes,
-        entries: entries.into_iter().map(|e| e.0).collect(),
+        path: r.path,
+        bytes: r.bytes,
+        entries: r.entries,
         guid: vars::guid().to_owned(),
     })
 }
 
 /// Root of the cargo workspace this crate belongs to.
 pub fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .ancestors()
-        .nth(2)
-        .expect("fmu/endoscope is two levels below the workspace root")
-        .to_owned()
+    pkg::workspace_root()
 }
 
 /// The cargo target directory: `CARGO_TARGET_DIR` if set, else `<workspace>/target`.
 pub fn target_dir() -> PathBuf {
-    match std::env::var_os("CARGO_TARGET_DIR") {
-        Some(d) if !d.is_empty() => {
-            let p = PathBuf::from(d);
-            if p.is_absolute() {
-                p
-            } else {
-                workspace_root().join(p)
-            }
-        }
-        _ => workspace_root().join("target"),
-    }
+    pkg::target_dir()
 }
 
 /// Default output path: `<target dir>/fmu/VesEndoscope.fmu`.
 pub fn default_output(target_dir: &Path) -> PathBuf {
-    target_dir
-        .join("fmu")
-        .join(format!("{}.fmu", vars::MODEL_IDENTIFIER))
+    pkg::default_output(target_dir, vars::MODEL_IDENTIFIER)
 }
 
 /// Path of the shared library cargo builds for `profile` ("debug", "release", ...).
 pub fn library_path(target_dir: &Path, profile: &str) -> PathBuf {
-    target_dir.join(profile).join(format!(
-        "{}ves_endoscope_fmu{}",
-        std::env::consts::DLL_PREFIX,
-        std::env::consts::DLL_SUFFIX
-    ))
+    pkg::library_path(target_dir, profile, LIB_STEM)
 }
 
 /// Runs `$CARGO build -p ves-endoscope-fmu` (`cargo` if `CARGO` is unset) for `profile`
 /// ("release", "debug"/"dev", or a custom profile) with the given target directory, and
 /// returns the built library's path.
 pub fn cargo_build(profile: &str, target_dir: &Path, quiet: bool) -> Result<PathBuf, PackageError> {
-    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-    let mut cmd = Command::new(&cargo);
-    cmd.args(["build", "-p", "ves-endoscope-fmu", "--lib"])
-        .env("CARGO_TARGET_DIR", target_dir)
-        .current_dir(workspace_root());
-    if quiet {
-        cmd.arg("--quiet");
-    }
-    let dir = match profile {
-        "debug" | "dev" => "debug",
-        "release" => {
-            cmd.arg("--release");
-            "release"
-        }
-        other => {
-            cmd.args(["--profile", other]);
-            other
-        }
-    };
-    let st = cmd
-        .status()
-        .map_err(|e| perr(format!("cannot run {}: {e}", Path::new(&cargo).display())))?;
-    if !st.success() {
-        return Err(perr(format!(
-            "cargo build -p ves-endoscope-fmu ({profile}) failed: {st}"
-        )));
-    }
-    let lib = library_path(target_dir, dir);
-    if !lib.exists() {
-        return Err(perr(format!(
-            "cargo succeeded but {} is missing",
-            lib.display()
-        )));
-    }
-    Ok(lib)
+    pkg::cargo_build(CRATE_NAME, LIB_STEM, profile, target_dir, quiet)
 }

@@ -17,6 +17,8 @@
 //!   table, NaN/inf/min/max rejection of inputs, CS time and stop-time enforcement, Discard /
 //!   terminate status, versioned FMU-state (de)serialisation.
 //! - [`FmuModel`] — what a model implements: plain Rust, no pointers, no FMI modes.
+//! - Packaging: [`package`] (deterministic `.fmu` zip, `cargo build` helper, target dirs),
+//!   shared by every FMU crate.
 //! - Helpers: [`logger`] (categories, `fmi2SetDebugLogging`), [`uri`] (resource location →
 //!   path), [`state`] (versioned byte format for model states), [`guid`] (table hash).
 //!
@@ -30,6 +32,7 @@ pub mod ffi;
 pub mod guid;
 pub mod logger;
 pub mod model;
+pub mod package;
 pub mod state;
 pub mod uri;
 

@@ -1,0 +1,523 @@
+//! The one variable table of `VesRig` and everything derived from it (modelDescription.xml,
+//! GUID, documentation/index.html).
+//!
+//! Value references (unique per base type):
+//!
+//! | type    | vr     | variables                                                              |
+//! |---------|--------|------------------------------------------------------------------------|
+//! | Real    | 0–5    | inputs `motor_voltage[1..2]`, `hand_position[1..2]`, `hand_force[1..2]` |
+//! | Real    | 10     | parameter `internal_step`                                              |
+//! | Real    | 20–33  | outputs (scope wrench and pose, hand wrench, motor currents and speeds) |
+//! | Integer | 0      | parameter `hand_mode`                                                  |
+//! | Integer | 10–11  | outputs `encoder_counts[1..2]`                                         |
+//! | Integer | 20–25  | outputs `force_raw[1..6]`                                              |
+//! | Integer | 30     | output `slipping_rollers`                                              |
+//! | String  | 0, 1   | parameters `hand_script`, `rig_config`                                 |
+
+use std::sync::OnceLock;
+
+use ves_device_bridge::RigConfig;
+use ves_fmi_export::{Causality, VarSpec, VarType, Variability, LOG_CATEGORIES};
+use ves_modeldescription::{
+    BaseUnit, CoSimulationCaps, DefaultExperiment, FmuMeta, LogCategory, ModelDescription, Unit,
+};
+
+/// `modelIdentifier` (names `binaries/linux64/VesRig.so`).
+pub const MODEL_IDENTIFIER: &str = "VesRig";
+
+/// The embedded default rig configuration (`device-bridge/rig.toml`), `rig_config = ""`.
+pub const DEFAULT_RIG_TOML: &str = include_str!("../../rig.toml");
+/// The embedded default hand script (`device-bridge/hand.toml`), `hand_script = ""`.
+pub const DEFAULT_HAND_TOML: &str = include_str!("../../hand.toml");
+
+/// Default experiment: the 6 s of the default hand script at the 1 kHz servo rate.
+pub const DEFAULT_START: f64 = 0.0;
+pub const DEFAULT_STOP: f64 = 6.0;
+pub const DEFAULT_STEP: f64 = 1e-3;
+
+/// Default `internal_step` \[s\]: the rig model's own sub-step (`plant.max_step_s` of the
+/// default configuration, 0.25 ms), so a 1 ms communication step is the four sub-steps the
+/// virtual rig takes per 1 kHz status frame.
+pub fn default_internal_step() -> f64 {
+    RigConfig::default().plant.max_step_s
+}
+
+/// `hand_mode` values.
+pub mod hand_mode {
+    /// The hand follows `hand_script` (evaluated at the end of every internal step).
+    pub const SCRIPT: i32 = 0;
+    /// The hand pose is the `hand_position` inputs (through the rig's hand coupling).
+    pub const POSITION: i32 = 1;
+    /// The hand wrench is the `hand_force` inputs.
+    pub const FORCE: i32 = 2;
+}
+
+/// Value references.
+pub mod vr {
+    // ---- Real inputs ----
+    /// `motor_voltage[1..2]` = 0, 1.
+    pub const MOTOR_VOLTAGE: u32 = 0;
+    /// `hand_position[1..2]` = 2, 3.
+    pub const HAND_POSITION: u32 = 2;
+    /// `hand_force[1..2]` = 4, 5.
+    pub const HAND_FORCE: u32 = 4;
+    // ---- Real parameter ----
+    pub const INTERNAL_STEP: u32 = 10;
+    // ---- Real outputs ----
+    pub const SCOPE_FORCE: u32 = 20;
+    pub const SCOPE_TORQUE: u32 = 21;
+    pub const SCOPE_DEPTH: u32 = 22;
+    pub const SCOPE_ROLL: u32 = 23;
+    pub const SCOPE_VELOCITY: u32 = 24;
+    pub const SCOPE_ROLL_RATE: u32 = 25;
+    pub const HAND_APPLIED_FORCE: u32 = 26;
+    pub const HAND_APPLIED_TORQUE: u32 = 27;
+    /// `motor_current[1..2]` = 28, 29.
+    pub const MOTOR_CURRENT: u32 = 28;
+    /// `motor_speed[1..2]` = 30, 31.
+    pub const MOTOR_SPEED: u32 = 30;
+    /// `applied_voltage[1..2]` = 32, 33.
+    pub const APPLIED_VOLTAGE: u32 = 32;
+    // ---- Integer ----
+    pub const HAND_MODE: u32 = 0;
+    /// `encoder_counts[1..2]` = 10, 11.
+    pub const ENCODER_COUNTS: u32 = 10;
+    /// `force_raw[1..6]` = 20..25.
+    pub const FORCE_RAW: u32 = 20;
+    pub const SLIPPING_ROLLERS: u32 = 30;
+    // ---- String ----
+    pub const HAND_SCRIPT: u32 = 0;
+    pub const RIG_CONFIG: u32 = 1;
+}
+
+/// The variable table (built once).
+pub fn table() -> &'static [VarSpec] {
+    static T: OnceLock<Vec<VarSpec>> = OnceLock::new();
+    T.get_or_init(build_table)
+}
+
+fn spec(
+    name: &str,
+    vr: u32,
+    causality: Causality,
+    variability: Variability,
+    ty: VarType,
+    description: &str,
+) -> VarSpec {
+    let output = causality == Causality::Output;
+    VarSpec {
+        name: name.into(),
+        value_reference: vr,
+        causality,
+        variability,
+        initial: None,
+        ty,
+        description: description.into(),
+        // Co-simulation without direct feedthrough: outputs at a communication point depend
+        // on the inputs only through the state (the inputs are held over the next step).
+        dependencies: output.then(Vec::new),
+    }
+}
+
+fn real(start: Option<f64>, unit: &str, min: Option<f64>, max: Option<f64>) -> VarType {
+    VarType::Real {
+        start,
+        unit: (!unit.is_empty()).then(|| unit.to_owned()),
+        min,
+        max,
+        nominal: None,
+        derivative_of: None,
+    }
+}
+
+fn integer(start: Option<i32>, min: Option<i32>, max: Option<i32>) -> VarType {
+    VarType::Integer { start, min, max }
+}
+
+fn build_table() -> Vec<VarSpec> {
+    use Causality as C;
+    use Variability as V;
+    let cfg = RigConfig::default();
+    let vmax = [
+        cfg.motors.linear.max_voltage_v,
+        cfg.motors.rotary.max_voltage_v,
+    ];
+    let unit_name = ["linear (insertion) unit", "rotary (roll) unit"];
+    let mut t = Vec::new();
+    for i in 0..2 {
+        t.push(spec(
+            &format!("motor_voltage[{}]", i + 1),
+            vr::MOTOR_VOLTAGE + i as u32,
+            C::Input,
+            V::Continuous,
+            real(Some(0.0), "V", None, None),
+            &format!(
+                "Terminal voltage of the {} motor, held over the communication step and \
+                 clamped to the supply (default +-{} V)",
+                unit_name[i], vmax[i]
+            ),
+        ));
+    }
+    t.push(spec(
+        "hand_position[1]",
+        vr::HAND_POSITION,
+        C::Input,
+        V::Continuous,
+        real(Some(0.0), "m", None, None),
+        "Hand insertion position (hand_mode = 1): pulls the scope through the hand coupling \
+         ([hand] of the rig config); held over the communication step",
+    ));
+    t.push(spec(
+        "hand_position[2]",
+        vr::HAND_POSITION + 1,
+        C::Input,
+        V::Continuous,
+        real(Some(0.0), "rad", None, None),
+        "Hand roll angle (hand_mode = 1)",
+    ));
+    t.push(spec(
+        "hand_force[1]",
+        vr::HAND_FORCE,
+        C::Input,
+        V::Continuous,
+        real(Some(0.0), "N", None, None),
+        "Axial force of the hand on the scope, positive pushing in (hand_mode = 2); held",
+    ));
+    t.push(spec(
+        "hand_force[2]",
+        vr::HAND_FORCE + 1,
+        C::Input,
+        V::Continuous,
+        real(Some(0.0), "N.m", None, None),
+        "Torque of the hand on the scope about its axis (hand_mode = 2); held",
+    ));
+    t.push(spec(
+        "internal_step",
+        vr::INTERNAL_STEP,
+        C::Parameter,
+        V::Fixed,
+        real(Some(default_internal_step()), "s", Some(1e-6), Some(0.01)),
+        "Internal step of the rig plant: a communication step is split into steps of this \
+         size on the grid start + k*internal_step (the last one shortened to land on the \
+         communication point); the mechanism sub-steps further if it exceeds plant.max_step_s",
+    ));
+    t.push(spec(
+        "hand_mode",
+        vr::HAND_MODE,
+        C::Parameter,
+        V::Fixed,
+        integer(Some(hand_mode::SCRIPT), Some(0), Some(2)),
+        "What the trainee's hand does: 0 = scripted from hand_script (position or force \
+         profile over simulation time), 1 = pose from the hand_position inputs, 2 = wrench \
+         from the hand_force inputs",
+    ));
+    t.push(spec(
+        "hand_script",
+        vr::HAND_SCRIPT,
+        C::Parameter,
+        V::Fixed,
+        VarType::String {
+            start: Some(String::new()),
+        },
+        "Hand script TOML (hand_mode = 0): empty = the embedded default (resources/hand.toml: \
+         hold 0.5 s, push in to 12 cm, slow twist), else a file name in the FMU's resources/ \
+         or an absolute path",
+    ));
+    t.push(spec(
+        "rig_config",
+        vr::RIG_CONFIG,
+        C::Parameter,
+        V::Fixed,
+        VarType::String {
+            start: Some(String::new()),
+        },
+        "Rig configuration TOML: empty = the embedded default (resources/rig.toml), else a \
+         file name in the FMU's resources/ or an absolute path",
+    ));
+    let outs: [(&str, u32, &str, &str); 8] = [
+        (
+            "scope_force",
+            vr::SCOPE_FORCE,
+            "N",
+            "Axial force the rollers apply to the scope, averaged over the communication step \
+             (positive pushes in)",
+        ),
+        (
+            "scope_torque",
+            vr::SCOPE_TORQUE,
+            "N.m",
+            "Roll torque the rollers apply to the scope, averaged over the communication step",
+        ),
+        (
+            "scope_depth",
+            vr::SCOPE_DEPTH,
+            "m",
+            "True scope insertion depth (0 at the start)",
+        ),
+        ("scope_roll", vr::SCOPE_ROLL, "rad", "True scope roll angle"),
+        (
+            "scope_velocity",
+            vr::SCOPE_VELOCITY,
+            "m/s",
+            "True scope insertion speed",
+        ),
+        (
+            "scope_roll_rate",
+            vr::SCOPE_ROLL_RATE,
+            "rad/s",
+            "True scope roll rate",
+        ),
+        (
+            "hand_applied_force",
+            vr::HAND_APPLIED_FORCE,
+            "N",
+            "Axial force the hand exerts on the scope at the communication point",
+        ),
+        (
+            "hand_applied_torque",
+            vr::HAND_APPLIED_TORQUE,
+            "N.m",
+            "Torque the hand exerts on the scope at the communication point",
+        ),
+    ];
+    for (name, r, unit, d) in outs {
+        t.push(spec(
+            name,
+            r,
+            C::Output,
+            V::Continuous,
+            real(None, unit, None, None),
+            d,
+        ));
+    }
+    let per_motor: [(&str, u32, &str, &str); 3] = [
+        ("motor_current", vr::MOTOR_CURRENT, "A", "Current of the"),
+        (
+            "motor_speed",
+            vr::MOTOR_SPEED,
+            "rad/s",
+            "Shaft speed of the",
+        ),
+        (
+            "applied_voltage",
+            vr::APPLIED_VOLTAGE,
+            "V",
+            "Voltage actually applied (after clamping) to the",
+        ),
+    ];
+    for (name, base, unit, what) in per_motor {
+        for (i, u) in unit_name.iter().enumerate() {
+            t.push(spec(
+                &format!("{name}[{}]", i + 1),
+                base + i as u32,
+                C::Output,
+                V::Continuous,
+                real(None, unit, None, None),
+                &format!("{what} {u} motor"),
+            ));
+        }
+    }
+    let enc = [
+        "Insertion encoder counts (floor of depth / resolution; 2*pi*r_wheel/cpr per count)",
+        "Roll encoder counts (floor of roll / resolution)",
+    ];
+    for (i, d) in enc.iter().enumerate() {
+        t.push(spec(
+            &format!("encoder_counts[{}]", i + 1),
+            vr::ENCODER_COUNTS + i as u32,
+            C::Output,
+            V::Discrete,
+            integer(None, None, None),
+            d,
+        ));
+    }
+    let ch = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"];
+    for (i, c) in ch.iter().enumerate() {
+        t.push(spec(
+            &format!("force_raw[{}]", i + 1),
+            vr::FORCE_RAW + i as u32,
+            C::Output,
+            V::Discrete,
+            integer(None, None, None),
+            &format!(
+                "Raw six-axis force-sensor channel {c} (counts, untared: calibration, offset and \
+                 noise of [force_sensor]), one sample of the load averaged over the \
+                 communication step, as in the rig's status frame"
+            ),
+        ));
+    }
+    t.push(spec(
+        "slipping_rollers",
+        vr::SLIPPING_ROLLERS,
+        C::Output,
+        V::Discrete,
+        integer(None, None, None),
+        "Number of rollers slipping (kinetic friction) at the communication point, 0..4",
+    ));
+    t
+}
+
+/// SI unit definitions for the given unit names (those used by the tables of the rig FMUs).
+pub fn units(names: &[&str]) -> Vec<Unit> {
+    let b = BaseUnit::default;
+    names
+        .iter()
+        .map(|&n| {
+            let base = match n {
+                "A" => BaseUnit { a: 1, ..b() },
+                "V" => BaseUnit {
+                    kg: 1,
+                    m: 2,
+                    s: -3,
+                    a: -1,
+                    ..b()
+                },
+                "N" => BaseUnit {
+                    kg: 1,
+                    m: 1,
+                    s: -2,
+                    ..b()
+                },
+                "N.m" => BaseUnit {
+                    kg: 1,
+                    m: 2,
+                    s: -2,
+                    ..b()
+                },
+                "N/m" => BaseUnit {
+                    kg: 1,
+                    s: -2,
+                    ..b()
+                },
+                "m" => BaseUnit { m: 1, ..b() },
+                "m/s" => BaseUnit { m: 1, s: -1, ..b() },
+                "rad" => BaseUnit { rad: 1, ..b() },
+                "rad/s" => BaseUnit {
+                    rad: 1,
+                    s: -1,
+                    ..b()
+                },
+                "s" => BaseUnit { s: 1, ..b() },
+                other => panic!("no unit definition for {other}"),
+            };
+            Unit::new(n, base)
+        })
+        .collect()
+}
+
+/// Model-level metadata (co-simulation only).
+pub fn meta() -> FmuMeta {
+    let mut m = FmuMeta::new(MODEL_IDENTIFIER, MODEL_IDENTIFIER);
+    m.description = "VES-II roller rig as a plant: scope between the trainee's hand and four \
+                     friction rollers driven through two differentials by two DC motors; \
+                     encoders and six-axis force sensor (co-simulation only)"
+        .into();
+    m.author = "VES project".into();
+    m.version = env!("CARGO_PKG_VERSION").into();
+    m.license = "MIT OR Apache-2.0".into();
+    m.generation_tool = format!("ves-rig-fmu {}", env!("CARGO_PKG_VERSION"));
+    m.model_exchange = None;
+    m.co_simulation = Some(CoSimulationCaps {
+        can_handle_variable_communication_step_size: true,
+        can_get_and_set_fmu_state: true,
+        can_serialize_fmu_state: false,
+        provides_directional_derivative: false,
+        ..CoSimulationCaps::default()
+    });
+    m.unit_definitions = units(&["A", "N", "N.m", "V", "m", "m/s", "rad", "rad/s", "s"]);
+    m.log_categories = LOG_CATEGORIES
+        .iter()
+        .map(|(n, d)| LogCategory::new(*n, *d))
+        .collect();
+    m.default_experiment = Some(DefaultExperiment {
+        start_time: Some(DEFAULT_START),
+        stop_time: Some(DEFAULT_STOP),
+        tolerance: None,
+        step_size: Some(DEFAULT_STEP),
+    });
+    m
+}
+
+/// The model description (validated, built once).
+pub fn model_description() -> &'static ModelDescription {
+    static MD: OnceLock<ModelDescription> = OnceLock::new();
+    MD.get_or_init(|| {
+        ModelDescription::from_table(&meta(), table())
+            .unwrap_or_else(|e| panic!("VesRig variable table is invalid: {e}"))
+    })
+}
+
+/// The GUID, derived from the table.
+pub fn guid() -> &'static str {
+    model_description().guid()
+}
+
+/// modelDescription.xml text.
+pub fn model_description_xml() -> String {
+    model_description()
+        .to_xml_string()
+        .unwrap_or_else(|e| panic!("cannot write modelDescription.xml: {e}"))
+}
+
+/// documentation/index.html: the variables table.
+pub fn documentation_html() -> String {
+    ves_modeldescription::documentation::variables_html_titled(
+        "VesRig FMU (co-simulation): model variables",
+        table(),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_is_valid_and_xml_round_trips() {
+        let md = model_description();
+        let xml = model_description_xml();
+        assert_eq!(ModelDescription::from_xml_str(&xml).unwrap(), *md);
+        assert_eq!(md.compute_guid().unwrap(), guid());
+    }
+
+    #[test]
+    fn contract_names_exist() {
+        let names: Vec<&str> = table().iter().map(|v| v.name.as_str()).collect();
+        for n in [
+            "hand_mode",
+            "hand_script",
+            "rig_config",
+            "internal_step",
+            "motor_voltage[1]",
+            "motor_voltage[2]",
+            "hand_position[1]",
+            "hand_position[2]",
+            "hand_force[1]",
+            "hand_force[2]",
+            "encoder_counts[1]",
+            "encoder_counts[2]",
+            "force_raw[1]",
+            "force_raw[6]",
+            "scope_force",
+            "scope_torque",
+            "scope_depth",
+            "scope_roll",
+            "scope_velocity",
+            "hand_applied_force",
+            "hand_applied_torque",
+            "slipping_rollers",
+            "motor_current[1]",
+            "motor_current[2]",
+        ] {
+            assert!(names.contains(&n), "{n} missing");
+        }
+    }
+
+    #[test]
+    fn embedded_defaults_are_the_documented_defaults() {
+        assert_eq!(
+            RigConfig::from_toml_str(DEFAULT_RIG_TOML).unwrap(),
+            RigConfig::default()
+        );
+        ves_device_bridge::script::HandScript::from_toml_str(DEFAULT_HAND_TOML).unwrap();
+    }
+}
