@@ -7,11 +7,8 @@
 //! changing.
 
 use nalgebra::Vector3;
-use ves_physics::scenario::{
-    CentrelineSpec, ColonSpec, ContactSpec, DriveSpec, OutputSpec, RadiusSpec, ScopeSpec,
-    SolverSpec,
-};
-use ves_physics::{DriveInputs, DriveMode, ModelMode, Program, Scenario, Simulation, StepError};
+use ves_physics::scenario::CentrelineSpec;
+use ves_physics::{DriveInputs, DriveMode, Program, Scenario, Simulation, StepError};
 
 type V3 = Vector3<f64>;
 
@@ -31,7 +28,8 @@ impl Comparison {
 }
 
 /// A scope in a straight, wide colon, the root clamped at the anus: the building block of
-/// the analytic cases. `lumen` is the colon radius, `colon_len` its length.
+/// the analytic cases ([`Scenario::straight_lumen`]). `lumen` is the colon radius,
+/// `colon_len` its length.
 #[must_use]
 pub fn base_scenario(
     segments: usize,
@@ -40,59 +38,9 @@ pub fn base_scenario(
     lumen: f64,
     colon_len: f64,
 ) -> Scenario {
-    Scenario {
-        name: "analytic".into(),
-        duration: 1.0,
-        internal_step: 0.01,
-        mode: ModelMode::QuasiStatic,
-        scope: ScopeSpec {
-            length,
-            segments,
-            grading: 1.0,
-            radius: 0.005,
-            bending_stiffness: ei,
-            torsional_stiffness: 0.3,
-            axial_stiffness: 1e5,
-            bending_damping: 0.0,
-            torsional_damping: 0.0,
-            axial_damping: 0.0,
-            drag: 1e-3,
-            roll_drag: 1e-3,
-            thrust_damping: 0.0,
-            roll_damping: 0.0,
-            mass_per_length: 0.0,
-            bending_section: None,
-            up: [0.0, 0.0, 1.0],
-        },
-        colon: ColonSpec {
-            centreline: CentrelineSpec::Straight { length: colon_len },
-            radius: RadiusSpec::Constant { value: lumen },
-            cap: true,
-            guide_clearance: 5e-4,
-            funnel_length: 1e-3,
-            sample_spacing: 2e-3,
-        },
-        contact: ContactSpec {
-            wall_stiffness: 1000.0,
-            wall_damping: 1.0,
-            mu_static: 0.0,
-            mu_kinetic: 0.0,
-            guide_stiffness: 2e4,
-        },
-        drive: DriveSpec {
-            mode: DriveMode::Motion,
-            insertion: Program::Constant { value: length },
-            roll: Program::Constant { value: 0.0 },
-            thrust: Program::default(),
-            twist: Program::default(),
-            angulation_ud: Program::default(),
-            angulation_lr: Program::default(),
-            initial_depth: length,
-        },
-        gravity: [0.0, 0.0, 0.0],
-        solver: SolverSpec::default(),
-        output: OutputSpec::default(),
-    }
+    let mut sc = Scenario::straight_lumen(segments, length, ei, lumen, colon_len);
+    sc.name = "analytic".into();
+    sc
 }
 
 /// Steps with fixed inputs until the largest node displacement per step is below `tol`

@@ -370,6 +370,75 @@ fn finite_vec(field: &str, v: &[f64; 3]) -> Result<(), ScenarioError> {
 }
 
 impl Scenario {
+    /// The analytic test bench: a uniform scope of `segments` segments and `length` with
+    /// bending stiffness `ei`, fully inserted and clamped at the anus (motion-driven, depth =
+    /// length, roll 0), quasi-static, in a straight frictionless colon of radius `lumen` and
+    /// length `colon_len`, no gravity, no damping beyond a small drag. Radius 5 mm, GJ 0.3,
+    /// EA 1e5, wall 1000 N/m. The validation cases (cantilever, capstan, buckling, stick/slip)
+    /// and the feature tests start from it and change what they study.
+    #[must_use]
+    pub fn straight_lumen(
+        segments: usize,
+        length: f64,
+        ei: f64,
+        lumen: f64,
+        colon_len: f64,
+    ) -> Scenario {
+        Scenario {
+            name: "straight lumen".into(),
+            duration: 1.0,
+            internal_step: 0.01,
+            mode: ModelMode::QuasiStatic,
+            scope: ScopeSpec {
+                length,
+                segments,
+                grading: 1.0,
+                radius: 0.005,
+                bending_stiffness: ei,
+                torsional_stiffness: 0.3,
+                axial_stiffness: 1e5,
+                bending_damping: 0.0,
+                torsional_damping: 0.0,
+                axial_damping: 0.0,
+                drag: 1e-3,
+                roll_drag: 1e-3,
+                thrust_damping: 0.0,
+                roll_damping: 0.0,
+                mass_per_length: 0.0,
+                bending_section: None,
+                up: [0.0, 0.0, 1.0],
+            },
+            colon: ColonSpec {
+                centreline: CentrelineSpec::Straight { length: colon_len },
+                radius: RadiusSpec::Constant { value: lumen },
+                cap: true,
+                guide_clearance: 5e-4,
+                funnel_length: 1e-3,
+                sample_spacing: 2e-3,
+            },
+            contact: ContactSpec {
+                wall_stiffness: 1000.0,
+                wall_damping: 1.0,
+                mu_static: 0.0,
+                mu_kinetic: 0.0,
+                guide_stiffness: 2e4,
+            },
+            drive: DriveSpec {
+                mode: DriveMode::Motion,
+                insertion: Program::Constant { value: length },
+                roll: Program::Constant { value: 0.0 },
+                thrust: Program::default(),
+                twist: Program::default(),
+                angulation_ud: Program::default(),
+                angulation_lr: Program::default(),
+                initial_depth: length,
+            },
+            gravity: [0.0, 0.0, 0.0],
+            solver: SolverSpec::default(),
+            output: OutputSpec::default(),
+        }
+    }
+
     /// Parses and validates a TOML scenario.
     pub fn from_toml_str(text: &str) -> Result<Scenario, ScenarioError> {
         let s: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))?;
@@ -630,5 +699,29 @@ impl Scenario {
                 positive("colon.centreline.turns", *turns)
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn straight_lumen_preset_is_valid_and_as_documented() {
+        let sc = Scenario::straight_lumen(10, 0.5, 0.03, 0.02, 1.0);
+        sc.validate().unwrap();
+        assert_eq!(sc.scope.segments, 10);
+        assert_eq!(sc.drive.mode, DriveMode::Motion);
+        assert_eq!(sc.drive.initial_depth, 0.5);
+        assert_eq!(sc.contact.mu_static, 0.0);
+        // A preset that does not validate (0 segments) is reported, not silently fixed.
+        assert!(Scenario::straight_lumen(0, 0.5, 0.03, 0.02, 1.0)
+            .validate()
+            .is_err());
+    }
+
+    #[test]
+    fn default_scenario_parses() {
+        Scenario::from_toml_str(DEFAULT_SCENARIO_TOML).unwrap();
     }
 }

@@ -806,6 +806,24 @@ impl Simulation {
         }
     }
 
+    /// Roll coupling of a contact at `node` with normal `n` and tangents `t1`, `t2`: the
+    /// tangential slip velocity per unit roll rate, r·(a × n)·t_k, with a the scope axis at
+    /// the node (mean of the adjacent segments' tangents); the two columns (the adjacent
+    /// segments' roll angles) share it equally.
+    fn roll_coupling(&self, node: usize, n: &V3, t1: &V3, t2: &V3) -> [[f64; 2]; 2] {
+        let last = self.model.n_seg;
+        let a = if node == 0 {
+            self.tangents[0]
+        } else if node == last {
+            self.tangents[last - 1]
+        } else {
+            (self.tangents[node - 1] + self.tangents[node]).normalize()
+        };
+        let axn = a.cross(n) * (0.5 * self.model.radius);
+        let (c1, c2) = (axn.dot(t1), axn.dot(t2));
+        [[c1, c1], [c2, c2]]
+    }
+
     /// Contact geometry of every slot at the start of the step.
     fn contact_geometry(&mut self) {
         let n = self.model.n_seg;
@@ -849,20 +867,7 @@ impl Simulation {
                     g.d = ct.guide_stiffness * tau_d.max(1e-3);
                     g.mu = 0.0;
                 }
-                // Scope axis at the node and roll coupling r (a × n)·t_k.
-                let a = if i == 0 {
-                    self.tangents[0]
-                } else if i == n {
-                    self.tangents[n - 1]
-                } else {
-                    (self.tangents[i - 1] + self.tangents[i]).normalize()
-                };
-                let axn = a.cross(&nrm) * r;
-                let w = 0.5; // the two columns (adjacent segments) share the node's roll rate
-                g.roll = [
-                    [w * axn.dot(&t1), w * axn.dot(&t1)],
-                    [w * axn.dot(&t2), w * axn.dot(&t2)],
-                ];
+                g.roll = self.roll_coupling(i, &nrm, &t1, &t2);
                 g.live = g.gap < FAR_GAP;
             } else {
                 // Cap slot on the tip node: flat plane at the end of the centreline.
@@ -1219,23 +1224,15 @@ impl Simulation {
                     continue;
                 }
                 let p0 = self.tube.project_from(&x0, self.state.proj_segment[i]);
+                let t1 = perpendicular(&n_new, &p0.tangent);
+                let t2 = n_new.cross(&t1);
+                let roll = self.roll_coupling(i, &n_new, &t1, &t2);
                 let geo = &mut self.slot_geom[sl];
                 geo.n = n_new;
-                geo.t1 = perpendicular(&n_new, &p0.tangent);
-                geo.t2 = n_new.cross(&geo.t1);
+                geo.t1 = t1;
+                geo.t2 = t2;
                 geo.gap = (self.tube.radius(p0.s) - r) - n_new.dot(&(x0 - p0.foot));
-                let a = if i == 0 {
-                    self.tangents[0]
-                } else if i == n_nodes - 1 {
-                    self.tangents[i - 1]
-                } else {
-                    (self.tangents[i - 1] + self.tangents[i]).normalize()
-                };
-                let axn = a.cross(&n_new) * (0.5 * r);
-                geo.roll = [
-                    [axn.dot(&geo.t1), axn.dot(&geo.t1)],
-                    [axn.dot(&geo.t2), axn.dot(&geo.t2)],
-                ];
+                geo.roll = roll;
                 geo.live = true;
                 changed = true;
             }

@@ -2,69 +2,14 @@
 //! gravity sag, dynamic-mode vibration, full-length insertion, solver-failure handling.
 
 use nalgebra::Vector3;
-use ves_physics::scenario::{
-    BendingSectionSpec, CentrelineSpec, ColonSpec, ContactSpec, DriveSpec, OutputSpec, RadiusSpec,
-    ScopeSpec, SolverSpec,
-};
-use ves_physics::{DriveInputs, DriveMode, ModelMode, Program, Scenario, Simulation, StepError};
+use ves_physics::scenario::{BendingSectionSpec, RadiusSpec};
+use ves_physics::{DriveInputs, ModelMode, Program, Scenario, Simulation, StepError};
 
 type V3 = Vector3<f64>;
 
 /// A uniform scope clamped at the anus in a wide straight colon (no wall contact).
 fn free_scope(segments: usize, length: f64) -> Scenario {
-    Scenario {
-        name: "feature".into(),
-        duration: 1.0,
-        internal_step: 0.01,
-        mode: ModelMode::QuasiStatic,
-        scope: ScopeSpec {
-            length,
-            segments,
-            grading: 1.0,
-            radius: 0.005,
-            bending_stiffness: 0.03,
-            torsional_stiffness: 0.3,
-            axial_stiffness: 1e5,
-            bending_damping: 0.0,
-            torsional_damping: 0.0,
-            axial_damping: 0.0,
-            drag: 1e-3,
-            roll_drag: 1e-3,
-            thrust_damping: 0.0,
-            roll_damping: 0.0,
-            mass_per_length: 0.0,
-            bending_section: None,
-            up: [0.0, 0.0, 1.0],
-        },
-        colon: ColonSpec {
-            centreline: CentrelineSpec::Straight { length: 2.0 },
-            radius: RadiusSpec::Constant { value: 1.0 },
-            cap: true,
-            guide_clearance: 5e-4,
-            funnel_length: 1e-3,
-            sample_spacing: 2e-3,
-        },
-        contact: ContactSpec {
-            wall_stiffness: 1000.0,
-            wall_damping: 1.0,
-            mu_static: 0.0,
-            mu_kinetic: 0.0,
-            guide_stiffness: 2e4,
-        },
-        drive: DriveSpec {
-            mode: DriveMode::Motion,
-            insertion: Program::Constant { value: length },
-            roll: Program::Constant { value: 0.0 },
-            thrust: Program::default(),
-            twist: Program::default(),
-            angulation_ud: Program::default(),
-            angulation_lr: Program::default(),
-            initial_depth: length,
-        },
-        gravity: [0.0, 0.0, 0.0],
-        solver: SolverSpec::default(),
-        output: OutputSpec::default(),
-    }
+    Scenario::straight_lumen(segments, length, 0.03, 1.0, 2.0)
 }
 
 fn settle(sim: &mut Simulation, h: f64, inp: &DriveInputs, steps: usize) {
