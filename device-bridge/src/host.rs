@@ -132,10 +132,10 @@ impl HostController {
         self.enable_requested = on;
     }
 
-    /// Change servo mode; impedance mode arms the physics watchdog.
+    /// Change servo mode; impedance and model mode arm the physics watchdog.
     pub fn set_mode(&mut self, mode: ServoMode) {
         self.safety
-            .set_physics_required(matches!(mode, ServoMode::Impedance));
+            .set_physics_required(matches!(mode, ServoMode::Impedance | ServoMode::Model));
         self.servo.set_mode(mode);
     }
 
@@ -208,6 +208,14 @@ impl HostController {
     pub fn on_local_model(&mut self, m: LocalModel) {
         self.safety.on_physics(m.t_s);
         self.servo.set_local_model(m);
+    }
+
+    /// Feed the force-driven model's pose (model mode, [`ServoMode::Model`]): depth \[m\] and
+    /// roll \[rad\] at model time `t_s` (same clock as `now_s`); counts as a physics update
+    /// for the watchdog.
+    pub fn on_model_position(&mut self, t_s: f64, depth_m: f64, roll_rad: f64) {
+        self.safety.on_physics(t_s);
+        self.servo.set_model_position(t_s, depth_m, roll_rad);
     }
 
     /// Run one control cycle at host time `now_s`; returns the command to send.

@@ -32,6 +32,14 @@
 //! and b the added damping chosen from the sampled-wall passivity condition (Colgate & Brown)
 //! `b > K·T/2 + |B|` with K the local stiffness |∂F/∂x| and T the servo period: see
 //! [`passivity_damping_bound`].
+//!
+//! **Model mode** is the paper's loop with the full VES model as "the model": the measured
+//! load drives a force-driven endoscope *outside* the servo (the bridge's physics thread, or
+//! the co-simulation master wiring `VesController.fmu`'s `thrust_force` to `VesEndoscope`),
+//! whose depth and roll come back through [`Servo::set_model_position`] as the theoretical
+//! position x_t (minus the model pose at mode entry plus the measured pose then, so the rig's
+//! zeroed encoders and the model's initial insertion agree); ẋ_t is the difference quotient of
+//! successive model poses; the PID loop above turns x_t − x into the roller wrench.
 
 use serde::{Deserialize, Serialize};
 
@@ -270,6 +278,10 @@ pub enum ServoMode {
     Elastic(ElasticParams),
     /// Render the [`LocalModel`] wrench with passivity damping.
     Impedance,
+    /// The paper's §4.1 loop with an external, force-driven model: the theoretical position
+    /// is the model's depth/roll ([`Servo::set_model_position`]), offset so that it equals the
+    /// measured pose at mode entry; the PID position loop drives the scope to it.
+    Model,
 }
 
 /// Virtual environment seen by one admittance axis.
@@ -339,6 +351,11 @@ impl AdmittanceAxis {
         };
         self.v_t = v_new;
         self.x_t += h * v_new;
+        self.pid(h, x, v)
+    }
+
+    /// The PID position loop on the theoretical position (x_t, v_t) and the measured (x, v).
+    fn pid(&mut self, h: f64, x: f64, v: f64) -> f64 {
         // Error clamp: after roller slip the scope can be far from the model; a clamped error
         // brings it back at about u_max/K_d instead of slamming it at full force.
         let e = (self.x_t - x).clamp(-self.e_max, self.e_max);
@@ -435,6 +452,20 @@ pub struct Servo {
     imp: ImpedanceRenderer,
     synced: bool,
     traction_limit: Wrench,
+    model_pos: Option<ModelPosition>,
+    model_rate: (f64, f64),
+    model_offset: Option<(f64, f64)>,
+}
+
+/// A pose of the external model ([`ServoMode::Model`]), in the model's own coordinates.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ModelPosition {
+    /// Model time \[s\].
+    pub t_s: f64,
+    /// Model insertion depth \[m\].
+    pub depth_m: f64,
+    /// Model roll \[rad\].
+    pub roll_rad: f64,
 }
 
 impl Servo {
@@ -484,6 +515,9 @@ impl Servo {
                 force_n: f_lim,
                 torque_nm: t_lim,
             },
+            model_pos: None,
+            model_rate: (0.0, 0.0),
+            model_offset: None,
         }
     }
 
@@ -516,6 +550,35 @@ impl Servo {
         self.imp.set_model(m);
     }
 
+    /// Feed the external model's pose (used in [`ServoMode::Model`]): depth \[m\] and roll
+    /// \[rad\] at model time `t_s`, in the model's coordinates (e.g. the force-driven
+    /// endoscope's `insertion_depth_actual` / `roll_angle_actual`). The model's rates (for the
+    /// loop's D term) are the difference quotients between successive poses.
+    pub fn set_model_position(&mut self, t_s: f64, depth_m: f64, roll_rad: f64) {
+        if let Some(p) = self.model_pos {
+            let dt = t_s - p.t_s;
+            if dt > 0.0 {
+                self.model_rate = ((depth_m - p.depth_m) / dt, (roll_rad - p.roll_rad) / dt);
+            }
+        }
+        self.model_pos = Some(ModelPosition {
+            t_s,
+            depth_m,
+            roll_rad,
+        });
+    }
+
+    /// The last model pose fed with [`Servo::set_model_position`].
+    pub fn model_position(&self) -> Option<ModelPosition> {
+        self.model_pos
+    }
+
+    /// Model mode: measured pose minus model pose latched at mode entry \[m, rad\] (the
+    /// theoretical position is model pose + offset), once latched.
+    pub fn model_offset(&self) -> Option<(f64, f64)> {
+        self.model_offset
+    }
+
     /// The impedance renderer (damping bound, current model).
     pub fn impedance(&self) -> &ImpedanceRenderer {
         &self.imp
@@ -532,11 +595,13 @@ impl Servo {
             self.lin.resync(meas.depth_m, meas.v_m_s);
             self.rot.resync(meas.roll_rad, meas.omega_rad_s);
             self.roll_center_rad = meas.roll_rad;
+            self.model_offset = None;
             self.synced = true;
         }
         let zeta = self.cfg.elastic_damping_ratio;
         let (env_l, env_r) = match self.mode {
             ServoMode::Impedance => return self.imp.render(meas),
+            ServoMode::Model => return self.model_update(meas, h),
             ServoMode::Free => (Env::None, Env::None),
             ServoMode::Elastic(p) => {
                 let bl = 2.0 * zeta * (p.stiffness_n_per_m * self.lin.m).sqrt();
@@ -574,6 +639,28 @@ impl Servo {
     }
 }
 
+impl Servo {
+    /// [`ServoMode::Model`]: theoretical position = model pose + the offset latched at mode
+    /// entry (so the scope does not jump), then the PID position loop. No model pose yet:
+    /// zero wrench.
+    fn model_update(&mut self, meas: &Measurement, h: f64) -> Wrench {
+        let Some(p) = self.model_pos else {
+            return Wrench::default();
+        };
+        let (ox, or) = *self
+            .model_offset
+            .get_or_insert((meas.depth_m - p.depth_m, meas.roll_rad - p.roll_rad));
+        self.lin.x_t = p.depth_m + ox;
+        self.lin.v_t = self.model_rate.0;
+        self.rot.x_t = p.roll_rad + or;
+        self.rot.v_t = self.model_rate.1;
+        Wrench {
+            force_n: self.lin.pid(h, meas.depth_m, meas.v_m_s),
+            torque_nm: self.rot.pid(h, meas.roll_rad, meas.omega_rad_s),
+        }
+    }
+}
+
 /// Wrench command → motor voltages, through the statics of [`Kinematics`] and the quasi-static
 /// motor law V = R·τ/k_t + k_e·ω_m (back-EMF compensated with the motor speed implied by the
 /// measured scope rates, assuming no slip).
@@ -602,5 +689,84 @@ impl Actuation {
                 DcMotor::voltage_for_torque(&self.motors[i], tau[i], wm[i]),
             )
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mechanism::{HandInput, Rig};
+
+    /// Model mode closes the paper's loop around an external model: here a fake first-order
+    /// "model" x_m' = (x_ref − x_m)/τ starting at 0.30 m (its own initial insertion) while the
+    /// rig's zeroed encoder reads 0. At 1 kHz on the simulated rig (hand released) the scope
+    /// does not jump at mode entry, follows x_m − 0.30 m within 1 mm while it moves, settles
+    /// within 0.1 mm of the 20 mm step and comes to rest (stable loop, no growing oscillation).
+    #[test]
+    fn model_mode_tracks_an_external_first_order_model() {
+        let cfg = RigConfig::default();
+        let mut rig = Rig::new(&cfg).unwrap();
+        let mut servo = Servo::new(&cfg);
+        let act = Actuation::new(&cfg);
+        servo.set_mode(ServoMode::Model);
+        let dt = 1.0 / cfg.servo.rate_hz;
+        let (x0, step, tau) = (0.30, 0.02, 0.2);
+        let mut x_m = x0;
+        let mut meas = Measurement::default();
+        let mut max_err: f64 = 0.0;
+        let mut first_wrench = None;
+        let mut late_speed: f64 = 0.0;
+        for k in 0..3000 {
+            let t = k as f64 * dt;
+            if t >= 0.1 {
+                x_m += dt * (x0 + step - x_m) / tau;
+            }
+            servo.set_model_position(t, x_m, 0.0);
+            let w = servo.update(&meas, dt);
+            first_wrench.get_or_insert(w);
+            let volts = act.voltages(
+                w,
+                ScopeRates {
+                    v_m_s: meas.v_m_s,
+                    omega_rad_s: meas.omega_rad_s,
+                },
+            );
+            let o = rig.step(dt, volts, HandInput::RELEASED);
+            meas = Measurement {
+                t_s: t + dt,
+                depth_m: o.scope.depth_m,
+                roll_rad: o.scope.roll_rad,
+                v_m_s: o.scope.v_m_s,
+                omega_rad_s: o.scope.omega_rad_s,
+                load: Wrench::default(),
+            };
+            if t > 0.1 {
+                max_err = max_err.max((o.scope.depth_m - (x_m - x0)).abs());
+            }
+            if t > 2.5 {
+                late_speed = late_speed.max(o.scope.v_m_s.abs());
+            }
+        }
+        let w0 = first_wrench.unwrap();
+        assert_eq!(servo.model_offset(), Some((-x0, 0.0)));
+        assert!(w0.force_n.abs() < 1e-9, "bumpless entry: {w0:?}");
+        let final_err = (meas.depth_m - step).abs();
+        println!("model mode: max tracking error {max_err:.2e} m, final error {final_err:.2e} m, late speed {late_speed:.1e} m/s");
+        assert!(max_err < 1e-3, "tracking error {max_err}");
+        assert!(final_err < 1e-4, "final error {final_err}");
+        assert!(late_speed < 1e-3, "not at rest: {late_speed} m/s");
+    }
+
+    /// Without a model pose, model mode commands nothing.
+    #[test]
+    fn model_mode_without_a_model_is_passive() {
+        let cfg = RigConfig::default();
+        let mut servo = Servo::new(&cfg);
+        servo.set_mode(ServoMode::Model);
+        let m = Measurement {
+            depth_m: 0.01,
+            ..Measurement::default()
+        };
+        assert_eq!(servo.update(&m, 1e-3), Wrench::default());
     }
 }
