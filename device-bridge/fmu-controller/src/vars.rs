@@ -1,0 +1,496 @@
+//! The one variable table of `VesController` and everything derived from it.
+//!
+//! Value references (unique per base type):
+//!
+//! | type    | vr     | variables                                                             |
+//! |---------|--------|-----------------------------------------------------------------------|
+//! | Real    | 0–4    | inputs `model_force`, `model_torque`, `model_dF_ddepth`, `model_depth`, `model_roll` |
+//! | Real    | 10–13  | parameters `elastic_stiffness`, `elastic_contact_depth`, `servo_period`, `depth_offset` |
+//! | Real    | 20–29  | outputs `motor_voltage[1..2]`, pose, hand load, theoretical pose, command |
+//! | Integer | 0      | parameter `mode`                                                      |
+//! | Integer | 10–11  | inputs `encoder_counts[1..2]`                                         |
+//! | Integer | 20–25  | inputs `force_raw[1..6]`                                              |
+//! | Integer | 30     | output `fault`                                                        |
+//! | Boolean | 0      | output `enabled`                                                      |
+//! | String  | 0      | parameter `rig_config`                                                |
+
+use std::sync::OnceLock;
+
+use ves_device_bridge::RigConfig;
+use ves_fmi_export::{Causality, VarSpec, VarType, Variability, LOG_CATEGORIES};
+use ves_modeldescription::{
+    CoSimulationCaps, DefaultExperiment, FmuMeta, LogCategory, ModelDescription,
+};
+
+/// `modelIdentifier`.
+pub const MODEL_IDENTIFIER: &str = "VesController";
+
+/// Default experiment: 6 s at the 1 kHz servo rate.
+pub const DEFAULT_START: f64 = 0.0;
+pub const DEFAULT_STOP: f64 = 6.0;
+pub const DEFAULT_STEP: f64 = 1e-3;
+
+/// Default elastic-mode stiffness \[N/m\] and contact depth \[m\] (those of `ves bridge`).
+pub const DEFAULT_ELASTIC_STIFFNESS: f64 = 200.0;
+pub const DEFAULT_ELASTIC_CONTACT_DEPTH: f64 = 0.02;
+
+/// `mode` values.
+pub mod mode {
+    pub const FREE: i32 = 1;
+    pub const ELASTIC: i32 = 2;
+    pub const IMPEDANCE: i32 = 3;
+    pub const MODEL: i32 = 4;
+}
+
+/// `fault` output codes (0 = none).
+pub mod fault {
+    pub const NONE: i32 = 0;
+    pub const RIG_FRAME_TIMEOUT: i32 = 1;
+    pub const PHYSICS_STALE: i32 = 2;
+    pub const OVER_SPEED: i32 = 3;
+    pub const OVER_ROLL_RATE: i32 = 4;
+    pub const EMERGENCY_STOP: i32 = 5;
+    pub const RIG_REPORTED: i32 = 6;
+    pub const NON_FINITE_COMMAND: i32 = 7;
+    pub const STARTUP_INCOMPLETE: i32 = 8;
+    /// `(code, meaning)` for the documentation.
+    pub const TABLE: [(i32, &str); 9] = [
+        (NONE, "no fault"),
+        (RIG_FRAME_TIMEOUT, "rig frame watchdog"),
+        (PHYSICS_STALE, "physics watchdog (impedance/model mode)"),
+        (OVER_SPEED, "insertion speed over safety.max_speed_m_s"),
+        (OVER_ROLL_RATE, "roll rate over safety.max_roll_rate_rad_s"),
+        (EMERGENCY_STOP, "emergency stop"),
+        (RIG_REPORTED, "rig firmware fault"),
+        (NON_FINITE_COMMAND, "servo produced a non-finite command"),
+        (STARTUP_INCOMPLETE, "enable before start-up completed"),
+    ];
+}
+
+/// Value references.
+pub mod vr {
+    // ---- Real inputs ----
+    pub const MODEL_FORCE: u32 = 0;
+    pub const MODEL_TORQUE: u32 = 1;
+    pub const MODEL_DF_DDEPTH: u32 = 2;
+    pub const MODEL_DEPTH: u32 = 3;
+    pub const MODEL_ROLL: u32 = 4;
+    // ---- Real parameters ----
+    pub const ELASTIC_STIFFNESS: u32 = 10;
+    pub const ELASTIC_CONTACT_DEPTH: u32 = 11;
+    pub const SERVO_PERIOD: u32 = 12;
+    pub const DEPTH_OFFSET: u32 = 13;
+    // ---- Real outputs ----
+    /// `motor_voltage[1..2]` = 20, 21.
+    pub const MOTOR_VOLTAGE: u32 = 20;
+    pub const INSERTION_DEPTH: u32 = 22;
+    pub const ROLL_ANGLE: u32 = 23;
+    pub const THRUST_FORCE: u32 = 24;
+    pub const TWIST_TORQUE: u32 = 25;
+    pub const THEORETICAL_DEPTH: u32 = 26;
+    pub const THEORETICAL_ROLL: u32 = 27;
+    pub const COMMAND_FORCE: u32 = 28;
+    pub const COMMAND_TORQUE: u32 = 29;
+    // ---- Integer ----
+    pub const MODE: u32 = 0;
+    /// `encoder_counts[1..2]` = 10, 11.
+    pub const ENCODER_COUNTS: u32 = 10;
+    /// `force_raw[1..6]` = 20..25.
+    pub const FORCE_RAW: u32 = 20;
+    pub const FAULT: u32 = 30;
+    // ---- Boolean ----
+    pub const ENABLED: u32 = 0;
+    // ---- String ----
+    pub const RIG_CONFIG: u32 = 0;
+}
+
+/// Default `servo_period` \[s\]: the default rig configuration's servo rate.
+pub fn default_servo_period() -> f64 {
+    1.0 / RigConfig::default().servo.rate_hz
+}
+
+/// The variable table (built once).
+pub fn table() -> &'static [VarSpec] {
+    static T: OnceLock<Vec<VarSpec>> = OnceLock::new();
+    T.get_or_init(build_table)
+}
+
+fn spec(
+    name: &str,
+    vr: u32,
+    causality: Causality,
+    variability: Variability,
+    ty: VarType,
+    description: &str,
+) -> VarSpec {
+    VarSpec {
+        name: name.into(),
+        value_reference: vr,
+        causality,
+        variability,
+        initial: None,
+        ty,
+        description: description.into(),
+        // No direct feedthrough: a servo cycle at t uses the inputs at t and its outputs
+        // appear at the next communication point.
+        dependencies: (causality == Causality::Output).then(Vec::new),
+    }
+}
+
+fn real(start: Option<f64>, unit: &str, min: Option<f64>, max: Option<f64>) -> VarType {
+    VarType::Real {
+        start,
+        unit: (!unit.is_empty()).then(|| unit.to_owned()),
+        min,
+        max,
+        nominal: None,
+        derivative_of: None,
+    }
+}
+
+fn integer(start: Option<i32>, min: Option<i32>, max: Option<i32>) -> VarType {
+    VarType::Integer { start, min, max }
+}
+
+fn build_table() -> Vec<VarSpec> {
+    use Causality as C;
+    use Variability as V;
+    let mut t = Vec::new();
+    let rin: [(&str, u32, &str, &str); 5] = [
+        (
+            "model_force",
+            vr::MODEL_FORCE,
+            "N",
+            "Impedance mode: the motion-driven endoscope's handle_force (force the hand applies \
+             to the handle, positive pushing in); the rollers render its opposite",
+        ),
+        (
+            "model_torque",
+            vr::MODEL_TORQUE,
+            "N.m",
+            "Impedance mode: the endoscope's handle_torque",
+        ),
+        (
+            "model_dF_ddepth",
+            vr::MODEL_DF_DDEPTH,
+            "N/m",
+            "Impedance mode, optional: d handle_force / d insertion_depth of the endoscope (its \
+             local stiffness; 0 = none) for the local linear model between updates and the \
+             passivity damping",
+        ),
+        (
+            "model_depth",
+            vr::MODEL_DEPTH,
+            "m",
+            "Model mode: the force-driven endoscope's insertion_depth_actual (theoretical \
+             position, taken relative to its value when the motors enable)",
+        ),
+        (
+            "model_roll",
+            vr::MODEL_ROLL,
+            "rad",
+            "Model mode: the force-driven endoscope's roll_angle_actual",
+        ),
+    ];
+    for (n, r, u, d) in rin {
+        t.push(spec(
+            n,
+            r,
+            C::Input,
+            V::Continuous,
+            real(Some(0.0), u, None, None),
+            d,
+        ));
+    }
+    let enc = ["insertion", "roll"];
+    for (i, e) in enc.iter().enumerate() {
+        t.push(spec(
+            &format!("encoder_counts[{}]", i + 1),
+            vr::ENCODER_COUNTS + i as u32,
+            C::Input,
+            V::Discrete,
+            integer(Some(0), None, None),
+            &format!(
+                "Rig {e} encoder counts (the rig's encoder_counts[{}])",
+                i + 1
+            ),
+        ));
+    }
+    let ch = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"];
+    for (i, c) in ch.iter().enumerate() {
+        t.push(spec(
+            &format!("force_raw[{}]", i + 1),
+            vr::FORCE_RAW + i as u32,
+            C::Input,
+            V::Discrete,
+            integer(Some(0), None, None),
+            &format!(
+                "Raw force-sensor channel {c} (the rig's force_raw[{}])",
+                i + 1
+            ),
+        ));
+    }
+    t.push(spec(
+        "mode",
+        vr::MODE,
+        C::Parameter,
+        V::Fixed,
+        integer(Some(mode::MODEL), Some(1), Some(4)),
+        "Servo mode: 1 = free (render zero force), 2 = elastic (virtual spring of \
+         elastic_stiffness beyond elastic_contact_depth), 3 = impedance (render the \
+         motion-driven endoscope's model_force), 4 = model (paper 4.1: measured load -> the \
+         force-driven endoscope -> its pose model_depth/model_roll is the theoretical position \
+         -> PID -> volts; default)",
+    ));
+    t.push(spec(
+        "rig_config",
+        vr::RIG_CONFIG,
+        C::Parameter,
+        V::Fixed,
+        VarType::String {
+            start: Some(String::new()),
+        },
+        "Rig configuration TOML (servo gains, limits, sensor calibration, encoders): empty = \
+         the embedded default (resources/rig.toml), else a file name in the FMU's resources/ \
+         or an absolute path. Use the same file as VesRig",
+    ));
+    t.push(spec(
+        "elastic_stiffness",
+        vr::ELASTIC_STIFFNESS,
+        C::Parameter,
+        V::Fixed,
+        real(Some(DEFAULT_ELASTIC_STIFFNESS), "N/m", Some(0.0), None),
+        "Elastic mode: virtual spring stiffness",
+    ));
+    t.push(spec(
+        "elastic_contact_depth",
+        vr::ELASTIC_CONTACT_DEPTH,
+        C::Parameter,
+        V::Fixed,
+        real(Some(DEFAULT_ELASTIC_CONTACT_DEPTH), "m", None, None),
+        "Elastic mode: depth (from the start-up zero) at which the virtual contact begins",
+    ));
+    t.push(spec(
+        "servo_period",
+        vr::SERVO_PERIOD,
+        C::Parameter,
+        V::Fixed,
+        real(Some(default_servo_period()), "s", Some(1e-5), Some(0.1)),
+        "Servo period: one controller cycle at every t_start + k*servo_period inside a \
+         communication step (inputs held); not set = 1 / servo.rate_hz of rig_config",
+    ));
+    t.push(spec(
+        "depth_offset",
+        vr::DEPTH_OFFSET,
+        C::Parameter,
+        V::Fixed,
+        real(Some(0.0), "m", None, None),
+        "Added to the insertion_depth output (e.g. the endoscope scenario's initial_depth, \
+         when insertion_depth drives a motion-driven endoscope)",
+    ));
+    let outs: [(&str, u32, &str, &str); 10] = [
+        (
+            "motor_voltage[1]",
+            vr::MOTOR_VOLTAGE,
+            "V",
+            "Linear (insertion) motor voltage, as sent in the command frame (f32)",
+        ),
+        (
+            "motor_voltage[2]",
+            vr::MOTOR_VOLTAGE + 1,
+            "V",
+            "Rotary (roll) motor voltage",
+        ),
+        (
+            "insertion_depth",
+            vr::INSERTION_DEPTH,
+            "m",
+            "Measured insertion depth from the encoder relative to the start-up zero, plus \
+             depth_offset (-> a motion-driven endoscope's insertion_depth)",
+        ),
+        (
+            "roll_angle",
+            vr::ROLL_ANGLE,
+            "rad",
+            "Measured roll from the encoder relative to the start-up zero (-> roll_angle)",
+        ),
+        (
+            "thrust_force",
+            vr::THRUST_FORCE,
+            "N",
+            "Measured hand load: tared, filtered axial force of the scope on the mechanism \
+             (the trainee's push; 0 until start-up is done) (-> a force-driven endoscope's \
+             thrust_force)",
+        ),
+        (
+            "twist_torque",
+            vr::TWIST_TORQUE,
+            "N.m",
+            "Measured hand twist (-> twist_torque)",
+        ),
+        (
+            "theoretical_depth",
+            vr::THEORETICAL_DEPTH,
+            "m",
+            "Servo's theoretical (model) depth in encoder coordinates (admittance/model modes)",
+        ),
+        (
+            "theoretical_roll",
+            vr::THEORETICAL_ROLL,
+            "rad",
+            "Servo's theoretical roll",
+        ),
+        (
+            "command_force",
+            vr::COMMAND_FORCE,
+            "N",
+            "Roller force commanded after the safety filter",
+        ),
+        (
+            "command_torque",
+            vr::COMMAND_TORQUE,
+            "N.m",
+            "Roller torque commanded after the safety filter",
+        ),
+    ];
+    for (n, r, u, d) in outs {
+        t.push(spec(
+            n,
+            r,
+            C::Output,
+            V::Continuous,
+            real(None, u, None, None),
+            d,
+        ));
+    }
+    let codes: Vec<String> = fault::TABLE
+        .iter()
+        .map(|(c, m)| format!("{c} = {m}"))
+        .collect();
+    t.push(spec(
+        "fault",
+        vr::FAULT,
+        C::Output,
+        V::Discrete,
+        integer(None, None, None),
+        &format!(
+            "Latched safety fault (the motors are ramped off): {}",
+            codes.join(", ")
+        ),
+    ));
+    t.push(spec(
+        "enabled",
+        vr::ENABLED,
+        C::Output,
+        V::Discrete,
+        VarType::Boolean { start: None },
+        "Motors energised (start-up done, no fault)",
+    ));
+    t
+}
+
+/// Model-level metadata (co-simulation only).
+pub fn meta() -> FmuMeta {
+    let mut m = FmuMeta::new(MODEL_IDENTIFIER, MODEL_IDENTIFIER);
+    m.description = "VES-II rig host controller: encoder zeroing and sensor tare, safety \
+                     limits and watchdogs, free/elastic/impedance/model servo, wrench to motor \
+                     volts (co-simulation only)"
+        .into();
+    m.author = "VES project".into();
+    m.version = env!("CARGO_PKG_VERSION").into();
+    m.license = "MIT OR Apache-2.0".into();
+    m.generation_tool = format!("ves-controller-fmu {}", env!("CARGO_PKG_VERSION"));
+    m.model_exchange = None;
+    m.co_simulation = Some(CoSimulationCaps {
+        can_handle_variable_communication_step_size: true,
+        can_get_and_set_fmu_state: true,
+        can_serialize_fmu_state: false,
+        provides_directional_derivative: false,
+        ..CoSimulationCaps::default()
+    });
+    m.unit_definitions = ves_rig_fmu::vars::units(&["N", "N.m", "N/m", "V", "m", "rad", "s"]);
+    m.log_categories = LOG_CATEGORIES
+        .iter()
+        .map(|(n, d)| LogCategory::new(*n, *d))
+        .collect();
+    m.default_experiment = Some(DefaultExperiment {
+        start_time: Some(DEFAULT_START),
+        stop_time: Some(DEFAULT_STOP),
+        tolerance: None,
+        step_size: Some(DEFAULT_STEP),
+    });
+    m
+}
+
+/// The model description (validated, built once).
+pub fn model_description() -> &'static ModelDescription {
+    static MD: OnceLock<ModelDescription> = OnceLock::new();
+    MD.get_or_init(|| {
+        ModelDescription::from_table(&meta(), table())
+            .unwrap_or_else(|e| panic!("VesController variable table is invalid: {e}"))
+    })
+}
+
+/// The GUID, derived from the table.
+pub fn guid() -> &'static str {
+    model_description().guid()
+}
+
+/// modelDescription.xml text.
+pub fn model_description_xml() -> String {
+    model_description()
+        .to_xml_string()
+        .unwrap_or_else(|e| panic!("cannot write modelDescription.xml: {e}"))
+}
+
+/// documentation/index.html: the variables table.
+pub fn documentation_html() -> String {
+    ves_modeldescription::documentation::variables_html_titled(
+        "VesController FMU (co-simulation): model variables",
+        table(),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_is_valid_and_xml_round_trips() {
+        let md = model_description();
+        let xml = model_description_xml();
+        assert_eq!(ModelDescription::from_xml_str(&xml).unwrap(), *md);
+        assert_eq!(md.compute_guid().unwrap(), guid());
+    }
+
+    #[test]
+    fn contract_names_exist() {
+        let names: Vec<&str> = table().iter().map(|v| v.name.as_str()).collect();
+        for n in [
+            "mode",
+            "rig_config",
+            "elastic_stiffness",
+            "elastic_contact_depth",
+            "servo_period",
+            "encoder_counts[1]",
+            "encoder_counts[2]",
+            "force_raw[1]",
+            "force_raw[6]",
+            "model_force",
+            "model_torque",
+            "model_dF_ddepth",
+            "model_depth",
+            "model_roll",
+            "motor_voltage[1]",
+            "motor_voltage[2]",
+            "insertion_depth",
+            "roll_angle",
+            "thrust_force",
+            "twist_torque",
+            "fault",
+            "enabled",
+        ] {
+            assert!(names.contains(&n), "{n} missing");
+        }
+    }
+}
