@@ -28,16 +28,19 @@
 //! steps from `t` to `t + h` with the values its inputs' sources produced at the end of the
 //! previous step, so each connection delays its signal by one communication step.
 //!
-//! The archive is deterministic: entries sorted by name, fixed timestamps, the FMUs stored
-//! (they are compressed already), the `.ssd` deflated.
+//! The archive is written by the workspace's deterministic zip writer
+//! ([`ves_fmi_export::package::write_zip`]): entries sorted by name, fixed timestamps, deflate,
+//! via a temporary file and rename.
 
 use std::collections::BTreeMap;
-use std::io::{Read as _, Write as _};
+use std::io::Read as _;
 use std::path::{Path, PathBuf};
 
 use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
 use quick_xml::Writer;
-use ves_modeldescription::{Causality, ModelDescription, ScalarType};
+use ves_modeldescription::ScalarType;
+/// The model-description types the checks use (re-exported for callers and tests).
+pub use ves_modeldescription::{Causality, ModelDescription};
 
 /// Components: (SSD element name, FMU model identifier = file stem in `resources/`).
 pub const COMPONENTS: [(&str, &str); 3] = [
@@ -426,13 +429,16 @@ pub fn build_ssp(fmu_dir: &Path, out: &Path) -> Result<SspReport, SspError> {
             path: p.clone(),
             msg: e.to_string(),
         })?;
-        files.push((format!("resources/{id}.fmu"), bytes));
+        files.push((format!("resources/{id}.fmu"), bytes, 0o644));
     }
     let ssd = system_structure_xml(&mds)?;
-    let mut entries = vec![("SystemStructure.ssd".to_owned(), ssd.into_bytes())];
+    let mut entries = vec![("SystemStructure.ssd".to_owned(), ssd.into_bytes(), 0o644)];
     entries.extend(files);
     entries.sort_by(|a, b| a.0.cmp(&b.0));
-    write_zip(&entries, out)?;
+    ves_fmi_export::package::write_zip(&entries, out).map_err(|e| SspError::Write {
+        path: out.to_owned(),
+        msg: e.to_string(),
+    })?;
     let bytes = std::fs::metadata(out).map(|m| m.len()).unwrap_or(0);
     Ok(SspReport {
         path: out.to_owned(),
@@ -440,39 +446,4 @@ pub fn build_ssp(fmu_dir: &Path, out: &Path) -> Result<SspReport, SspError> {
         entries: entries.into_iter().map(|e| e.0).collect(),
         connections: CONNECTIONS.len(),
     })
-}
-
-/// Deterministic zip: given order, fixed timestamps, mode 0644; `.fmu` entries stored, others
-/// deflated.
-fn write_zip(entries: &[(String, Vec<u8>)], out: &Path) -> Result<(), SspError> {
-    use zip::write::SimpleFileOptions;
-    use zip::{CompressionMethod, DateTime, ZipWriter};
-    let werr = |msg: String| SspError::Write {
-        path: out.to_owned(),
-        msg,
-    };
-    if let Some(dir) = out.parent() {
-        std::fs::create_dir_all(dir).map_err(|e| werr(e.to_string()))?;
-    }
-    let tmp = out.with_extension("ssp.tmp");
-    let file = std::fs::File::create(&tmp).map_err(|e| werr(e.to_string()))?;
-    let mut zip = ZipWriter::new(std::io::BufWriter::new(file));
-    for (name, data) in entries {
-        let method = if name.ends_with(".fmu") {
-            CompressionMethod::Stored
-        } else {
-            CompressionMethod::Deflated
-        };
-        let opts = SimpleFileOptions::default()
-            .compression_method(method)
-            .last_modified_time(DateTime::DEFAULT)
-            .unix_permissions(0o644);
-        zip.start_file(name.as_str(), opts)
-            .map_err(|e| werr(e.to_string()))?;
-        zip.write_all(data).map_err(|e| werr(e.to_string()))?;
-    }
-    let mut w = zip.finish().map_err(|e| werr(e.to_string()))?;
-    w.flush().map_err(|e| werr(e.to_string()))?;
-    drop(w);
-    std::fs::rename(&tmp, out).map_err(|e| werr(e.to_string()))
 }
