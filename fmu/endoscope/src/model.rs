@@ -1,6 +1,5 @@
 //! [`Endoscope`]: the [`FmuModel`] implementation wrapping [`ves_physics::Simulation`].
 
-use std::cell::Cell;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -125,10 +124,6 @@ pub struct Endoscope {
     start_time: f64,
     initialized: bool,
     run: Option<Run>,
-    /// Set by `get_state` (which only has `&self`): rebuild the simulation from its current
-    /// state before the next solve, priming it with this `(h, inputs)` probe (see
-    /// [`Endoscope::rebuild_sim`]).
-    rebase: Cell<Option<(f64, [f64; 6])>>,
 }
 
 fn to_drive(u: &[f64; 6]) -> DriveInputs {
@@ -308,58 +303,6 @@ impl Endoscope {
         Ok(self.run.as_mut().expect("just built"))
     }
 
-    /// Replaces the simulation by a fresh one in the same [`State`], primed with one
-    /// side-effect-free probe step `prime = (h, inputs)`.
-    ///
-    /// The conic solver object of a [`Simulation`] carries history that [`State`] does not
-    /// hold: Clarabel computes its equilibration scaling from the problem it is created with
-    /// and applies it to every later update (and the core remembers the previous step's drive
-    /// inputs for its halved retries). Restoring a state into an old or new simulation would
-    /// therefore differ from the original continuation at the solver-tolerance level. So a
-    /// snapshot point is made canonical: after `fmi2GetFMUstate` the run continues on a fresh
-    /// simulation built from the snapshot state whose solver is created by a probe of the
-    /// next internal step with the snapshot's inputs, and `fmi2SetFMUstate` does exactly the
-    /// same. Both continuations are then the same computation, bit for bit (a run that never
-    /// takes a snapshot is unaffected).
-    fn rebuild_sim(&mut self, state: State, prime: (f64, [f64; 6])) -> Result<(), ModelError> {
-        let sc = self.cfg.effective();
-        let mut sim =
-            Simulation::new(&sc).map_err(|e| ModelError::error(format!("scenario: {e}")))?;
-        sim.set_state(state)
-            .map_err(|e| ModelError::error(format!("FMU state: {e}")))?;
-        // A failing probe leaves no solver; the next real step reports the failure.
-        let _ = sim.probe(prime.0, &to_drive(&prime.1));
-        if let Some(run) = &mut self.run {
-            run.sim = sim;
-            run.me_valid = false;
-        }
-        self.rebase.set(None);
-        Ok(())
-    }
-
-    /// `(h, inputs)` of the next internal step from the current state (the priming probe of
-    /// [`Endoscope::rebuild_sim`]).
-    fn prime(&self) -> Option<(f64, [f64; 6])> {
-        let run = self.run.as_ref()?;
-        let (h_next, t_next) = self.next_internal(run);
-        let t = match self.kind {
-            FmuKind::CoSimulation => t_next,
-            FmuKind::ModelExchange => run.sim.time(),
-        };
-        Some((h_next, from_drive(&self.inputs_at(&run.sim, t))))
-    }
-
-    /// See [`Endoscope::rebuild_sim`]: called before every solve.
-    fn rebase_if_pending(&mut self) -> Result<(), ModelError> {
-        if let Some(prime) = self.rebase.take() {
-            if let Some(run) = &self.run {
-                let state = run.sim.state().clone();
-                self.rebuild_sim(state, prime)?;
-            }
-        }
-        Ok(())
-    }
-
     fn invalidate_run(&mut self) {
         self.run = None;
     }
@@ -386,7 +329,6 @@ impl Endoscope {
         if self.run.as_ref().expect("built").me_valid {
             return Ok(());
         }
-        self.rebase_if_pending()?;
         let run = self.run.as_ref().expect("built");
         let inputs = self.inputs_at(&run.sim, run.sim.time());
         let run = self.run.as_mut().expect("built");
@@ -607,7 +549,6 @@ impl FmuModel for Endoscope {
             start_time: 0.0,
             initialized: false,
             run: None,
-            rebase: Cell::new(None),
         })
     }
 
@@ -764,7 +705,6 @@ impl FmuModel for Endoscope {
     fn do_step(&mut self, t: f64, h_comm: f64) -> Result<StepResult, ModelError> {
         let h = self.cfg.h();
         self.ensure_run()?;
-        self.rebase_if_pending()?;
         let t_end = t + h_comm;
         let tol = GRID_EPS * h;
         let mut steps = 0u32;
@@ -904,8 +844,9 @@ impl FmuModel for Endoscope {
     // ---- FMU state ----
 
     fn get_state(&self) -> Snapshot {
-        // Continue on a fresh simulation from this point (see `rebuild_sim`).
-        self.rebase.set(self.prime());
+        // The physics `State` is complete (the solver keeps no history that affects a step:
+        // Clarabel's equilibration is off and the previous drive inputs are part of the state),
+        // so restoring it into a fresh simulation continues the run bit for bit.
         Snapshot {
             config: self.cfg.clone(),
             inputs: self.inputs,
@@ -926,13 +867,11 @@ impl FmuModel for Endoscope {
         self.inputs = s.inputs;
         self.inputs_set = s.inputs_set;
         self.start_time = s.start_time;
-        self.rebase.set(None);
         match &s.run {
             None => self.run = None,
             Some(rs) => {
                 // Builds from the snapshot's config (this may reset unset inputs: restore
-                // them), then a fresh primed simulation in the snapshot state, exactly as
-                // `get_state` arranged for the original continuation.
+                // them), then puts the fresh simulation in the snapshot state.
                 self.run = None;
                 self.ensure_run()?;
                 self.inputs = s.inputs;
@@ -945,8 +884,6 @@ impl FmuModel for Endoscope {
                         .set_state(rs.state.clone())
                         .map_err(|e| ModelError::error(format!("FMU state: {e}")))?;
                 }
-                let prime = self.prime().expect("run exists");
-                self.rebuild_sim(rs.state.clone(), prime)?;
             }
         }
         self.initialized = s.initialized;
@@ -1018,7 +955,6 @@ impl FmuModel for Endoscope {
             return Ok(());
         }
         self.ensure_run()?;
-        self.rebase_if_pending()?;
         if self.kind == FmuKind::ModelExchange {
             // Make sure the nominal evaluation exists (and is restored afterwards).
             self.ensure_me_eval()?;
