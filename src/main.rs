@@ -63,11 +63,19 @@ enum Command {
         #[arg(long)]
         duration: Option<f64>,
     },
-    /// Bridge a rig (hardware or `ves rig-sim`) to the endoscope FMU in a 1 kHz real-time loop.
+    /// Bridge a rig (hardware or `ves rig-sim`) to the endoscope FMU in a 1 kHz real-time loop,
+    /// or (`--virtual-lockstep`) run it against an in-process virtual rig without a wall clock.
     Bridge {
         /// Rig address: `udp://HOST:PORT` or `serial:///dev/PATH[?baud=N]`.
-        #[arg(long)]
-        rig: String,
+        #[arg(long, required_unless_present = "virtual_lockstep")]
+        rig: Option<String>,
+        /// Deterministic lockstep against an in-process virtual rig at the servo rate, with
+        /// fmpy's Jacobi timing (the run VesRigSystem.ssp is compared with); default 6 s.
+        #[arg(long, conflicts_with = "rig")]
+        virtual_lockstep: bool,
+        /// `--virtual-lockstep`: hand script TOML (default: the embedded device-bridge/hand.toml).
+        #[arg(long, requires = "virtual_lockstep")]
+        hand: Option<PathBuf>,
         /// The endoscope FMU (`ves fmu build` writes target/fmu/VesEndoscope.fmu).
         #[arg(long, default_value = "target/fmu/VesEndoscope.fmu")]
         fmu: PathBuf,
@@ -129,6 +137,8 @@ fn main() -> std::process::ExitCode {
         } => rig_cmd::run(&listen, rig.as_deref(), hand.as_deref(), duration),
         Command::Bridge {
             rig,
+            virtual_lockstep,
+            hand,
             fmu,
             mode,
             rig_config,
@@ -140,6 +150,8 @@ fn main() -> std::process::ExitCode {
             no_rt,
         } => bridge_cmd::run(bridge_cmd::Args {
             rig,
+            virtual_lockstep,
+            hand,
             fmu,
             mode,
             rig_config,

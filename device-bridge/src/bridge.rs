@@ -15,6 +15,12 @@
 //! latest [`crate::LocalModel`] (impedance mode). The physics watchdog (impedance mode) and the
 //! rig-frame watchdog are those of [`crate::SafetySupervisor`].
 //!
+//! **Model mode** ([`ServoMode::Model`], [`run_bridge_physics`] with [`Physics::ForceDriven`]):
+//! the loop publishes the measured load (the hand's push and twist) with the pose; the physics
+//! thread advances a [`ForceDrivenModel`] (the force-driven endoscope FMU,
+//! [`crate::fmu::FmuForceModel`]) to the host time under that load and sends back its depth and
+//! roll, which the servo takes as the theoretical position (paper §4.1 with the full model).
+//!
 //! **Stopping.** When `stop` becomes true or the duration has elapsed the loop withdraws the
 //! enable request and keeps cycling until the commanded wrench has ramped to zero and the
 //! motors are disabled (at most [`STOP_RAMP_LIMIT`]), so the rig is left de-energised.
@@ -111,6 +117,10 @@ pub struct CycleRecord {
     pub model_force_n: f64,
     /// Local model ∂F/∂depth \[N/m\].
     pub model_dfdx: f64,
+    /// Model mode: the force-driven model's depth \[m\] (NaN: none).
+    pub model_depth_m: f64,
+    /// Model mode: the force-driven model's roll \[rad\] (NaN: none).
+    pub model_roll_rad: f64,
     /// Servo output before safety \[N\].
     pub servo_force_n: f64,
     /// Commanded force after safety \[N\].
@@ -129,12 +139,12 @@ pub struct CycleRecord {
 
 impl CycleRecord {
     /// CSV header of [`CycleRecord::csv_row`].
-    pub const CSV_HEADER: &'static str = "k,t_s,period_s,lateness_s,frames,last_frame_s,depth_m,roll_rad,v_m_s,load_force_n,load_torque_nm,model_t_s,model_force_n,model_dfdx,servo_force_n,cmd_force_n,cmd_torque_nm,volts_linear,volts_rotary,enable,physics_updates,fault";
+    pub const CSV_HEADER: &'static str = "k,t_s,period_s,lateness_s,frames,last_frame_s,depth_m,roll_rad,v_m_s,load_force_n,load_torque_nm,model_t_s,model_force_n,model_dfdx,model_depth_m,model_roll_rad,servo_force_n,cmd_force_n,cmd_torque_nm,volts_linear,volts_rotary,enable,physics_updates,fault";
 
     /// One CSV line (no newline).
     pub fn csv_row(&self) -> String {
         format!(
-            "{},{:.6},{:.7},{:.7},{},{:.6},{:.9},{:.9},{:.6},{:.6},{:.6},{:.6},{:.6},{:.3},{:.6},{:.6},{:.6},{:.5},{:.5},{},{},{}",
+            "{},{:.6},{:.7},{:.7},{},{:.6},{:.9},{:.9},{:.6},{:.6},{:.6},{:.6},{:.6},{:.3},{:.9},{:.9},{:.6},{:.6},{:.6},{:.5},{:.5},{},{},{}",
             self.k,
             self.t_s,
             self.period_s,
@@ -149,6 +159,8 @@ impl CycleRecord {
             self.model_t_s,
             self.model_force_n,
             self.model_dfdx,
+            self.model_depth_m,
+            self.model_roll_rad,
             self.servo_force_n,
             self.cmd_force_n,
             self.cmd_torque_nm,
@@ -248,12 +260,69 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 struct Pose {
     depth_m: f64,
     roll_rad: f64,
+    load_force_n: f64,
+    load_torque_nm: f64,
     t_s: f64,
     valid: bool,
 }
 
 /// A function that creates the model on the physics thread (the FMU instance is not `Send`).
 pub type ModelFactory = Box<dyn FnOnce() -> Result<Box<dyn HapticModel>> + Send>;
+
+/// The pose of a force-driven model (model mode) at a host time.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ModelPose {
+    /// Host time the model has been advanced to \[s\].
+    pub t_s: f64,
+    /// Model insertion depth \[m\] (the model's own coordinate, e.g. the FMU's
+    /// `insertion_depth_actual`; the servo references it to the rig at enable).
+    pub depth_m: f64,
+    /// Model roll \[rad\].
+    pub roll_rad: f64,
+}
+
+/// A physics model driven by the measured load (model mode).
+pub trait ForceDrivenModel {
+    /// Advance to host time `t_s` under the load `force_n` \[N\] / `torque_nm` \[N·m\] (the
+    /// hand's push and twist, positive inwards); return the model's pose.
+    fn advance(&mut self, force_n: f64, torque_nm: f64, t_s: f64) -> Result<ModelPose>;
+}
+
+/// A function that creates a force-driven model on the physics thread.
+pub type ForceModelFactory = Box<dyn FnOnce() -> Result<Box<dyn ForceDrivenModel>> + Send>;
+
+/// What runs on the physics thread.
+pub enum Physics {
+    /// Motion-driven: pose in, [`LocalModel`] out (impedance mode; free/elastic ignore it).
+    Haptic(ModelFactory),
+    /// Force-driven: load in, [`ModelPose`] out (model mode).
+    ForceDriven(ForceModelFactory),
+}
+
+impl std::fmt::Debug for Physics {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Physics::Haptic(_) => "Physics::Haptic",
+            Physics::ForceDriven(_) => "Physics::ForceDriven",
+        })
+    }
+}
+
+/// One message of the physics thread.
+#[derive(Debug, Clone, Copy)]
+enum Update {
+    Local(LocalModel),
+    Pose(ModelPose),
+}
+
+impl Update {
+    fn t_s(&self) -> f64 {
+        match self {
+            Update::Local(m) => m.t_s,
+            Update::Pose(p) => p.t_s,
+        }
+    }
+}
 
 /// Run the bridge loop on the calling thread until `opts.duration` elapsed or `stop` is set.
 ///
@@ -262,12 +331,41 @@ pub type ModelFactory = Box<dyn FnOnce() -> Result<Box<dyn HapticModel>> + Send>
 pub fn run_bridge(
     cfg: &RigConfig,
     opts: &BridgeOptions,
-    mut transport: Box<dyn Transport>,
+    transport: Box<dyn Transport>,
     make_model: ModelFactory,
     stop: &AtomicBool,
     on_status: &mut dyn FnMut(&LiveStatus),
     on_cycle: &mut dyn FnMut(&CycleRecord),
 ) -> Result<BridgeStats> {
+    run_bridge_physics(
+        cfg,
+        opts,
+        transport,
+        Physics::Haptic(make_model),
+        stop,
+        on_status,
+        on_cycle,
+    )
+}
+
+/// [`run_bridge`] with either kind of physics (model mode needs [`Physics::ForceDriven`]).
+pub fn run_bridge_physics(
+    cfg: &RigConfig,
+    opts: &BridgeOptions,
+    mut transport: Box<dyn Transport>,
+    physics: Physics,
+    stop: &AtomicBool,
+    on_status: &mut dyn FnMut(&LiveStatus),
+    on_cycle: &mut dyn FnMut(&CycleRecord),
+) -> Result<BridgeStats> {
+    let model_mode = matches!(opts.mode, ServoMode::Model);
+    if model_mode != matches!(physics, Physics::ForceDriven(_)) {
+        return Err(BridgeError::Model(format!(
+            "{physics:?} does not serve mode {:?} (model mode needs Physics::ForceDriven, \
+             the other modes Physics::Haptic)",
+            opts.mode
+        )));
+    }
     let mut host = HostController::new(cfg)?;
     host.set_mode(opts.mode);
     host.request_enable(opts.enable);
@@ -276,14 +374,21 @@ pub fn run_bridge(
     // ---- physics thread ----
     let pose = Arc::new(Mutex::new(Pose::default()));
     let physics_stop = Arc::new(AtomicBool::new(false));
-    let (model_tx, model_rx) = mpsc::sync_channel::<LocalModel>(8);
+    let (model_tx, model_rx) = mpsc::sync_channel::<Update>(8);
     let physics = {
         let pose = Arc::clone(&pose);
         let physics_stop = Arc::clone(&physics_stop);
         let period = opts.physics_period;
         thread::Builder::new().name("ves-physics".into()).spawn(
             move || -> std::result::Result<(), String> {
-                let mut model = make_model().map_err(|e| e.to_string())?;
+                enum M {
+                    H(Box<dyn HapticModel>),
+                    F(Box<dyn ForceDrivenModel>),
+                }
+                let mut model = match physics {
+                    Physics::Haptic(f) => M::H(f().map_err(|e| e.to_string())?),
+                    Physics::ForceDriven(f) => M::F(f().map_err(|e| e.to_string())?),
+                };
                 let mut next = Instant::now();
                 while !physics_stop.load(Ordering::Relaxed) {
                     let now = Instant::now();
@@ -296,10 +401,17 @@ pub fn run_bridge(
                     if !p.valid {
                         continue;
                     }
-                    let m = model
-                        .update(p.depth_m, p.roll_rad, p.t_s)
-                        .map_err(|e| e.to_string())?;
-                    if model_tx.send(m).is_err() {
+                    let u = match &mut model {
+                        M::H(m) => Update::Local(
+                            m.update(p.depth_m, p.roll_rad, p.t_s)
+                                .map_err(|e| e.to_string())?,
+                        ),
+                        M::F(m) => Update::Pose(
+                            m.advance(p.load_force_n, p.load_torque_nm, p.t_s)
+                                .map_err(|e| e.to_string())?,
+                        ),
+                    };
+                    if model_tx.send(u).is_err() {
                         break;
                     }
                 }
@@ -366,6 +478,7 @@ pub fn run_bridge(
     };
     let mut last_frame_s = f64::NAN;
     let mut model: Option<LocalModel> = None;
+    let mut model_pose: Option<ModelPose> = None;
     let mut stopping_since: Option<Instant> = None;
     let mut window = (start, 0u64, 0u64, 0.0f64); // (since, cycles, physics, max jitter)
     loop {
@@ -407,12 +520,20 @@ pub fn run_bridge(
         // Physics updates.
         loop {
             match model_rx.try_recv() {
-                Ok(m) => {
+                Ok(u) => {
                     stats.physics_updates += 1;
                     window.2 += 1;
-                    stats.max_physics_latency_s = stats.max_physics_latency_s.max(now_s - m.t_s);
-                    host.on_local_model(m);
-                    model = Some(m);
+                    stats.max_physics_latency_s = stats.max_physics_latency_s.max(now_s - u.t_s());
+                    match u {
+                        Update::Local(m) => {
+                            host.on_local_model(m);
+                            model = Some(m);
+                        }
+                        Update::Pose(p) => {
+                            host.on_model_position(p.t_s, p.depth_m, p.roll_rad);
+                            model_pose = Some(p);
+                        }
+                    }
                 }
                 Err(mpsc::TryRecvError::Empty) => break,
                 // The physics thread ended (error): the physics watchdog handles it.
@@ -431,11 +552,20 @@ pub fn run_bridge(
         let cmd = host.cycle(now_s);
         transport.send(&encode_command(&cmd))?;
         let rep = *host.last_report();
+        let tared = host.started();
         if let Some(m) = host.measurement() {
             if let Ok(mut p) = pose.try_lock() {
+                // The load drives a force-driven model only once the sensor is tared.
+                let (f, t) = if tared {
+                    (m.load.force_n, m.load.torque_nm)
+                } else {
+                    (0.0, 0.0)
+                };
                 *p = Pose {
                     depth_m: m.depth_m,
                     roll_rad: m.roll_rad,
+                    load_force_n: f,
+                    load_torque_nm: t,
                     t_s: now_s,
                     valid: true,
                 };
@@ -454,9 +584,15 @@ pub fn run_bridge(
             v_m_s: meas.v_m_s,
             load_force_n: meas.load.force_n,
             load_torque_nm: meas.load.torque_nm,
-            model_t_s: model.map_or(f64::NAN, |m| m.t_s),
+            model_t_s: match (model, model_pose) {
+                (Some(m), _) => m.t_s,
+                (None, Some(p)) => p.t_s,
+                (None, None) => f64::NAN,
+            },
             model_force_n: model.map_or(0.0, |m| m.force_n),
             model_dfdx: model.map_or(0.0, |m| m.dF_ddepth),
+            model_depth_m: model_pose.map_or(f64::NAN, |p| p.depth_m),
+            model_roll_rad: model_pose.map_or(f64::NAN, |p| p.roll_rad),
             servo_force_n: rep.servo_wrench.force_n,
             cmd_force_n: rep.filtered.wrench.force_n,
             cmd_torque_nm: rep.filtered.wrench.torque_nm,

@@ -42,6 +42,7 @@ use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::traits::{FmiImport, FmiInstance};
 
+use crate::bridge::{ForceDrivenModel, ModelPose};
 use crate::error::{BridgeError, Result};
 use crate::servo::{HapticModel, LocalModel};
 
@@ -336,6 +337,8 @@ pub struct FmuForceModel {
     t_fmu: f64,
     steps: u64,
     last: ForceModelOutputs,
+    /// Host time of FMU time 0 ([`ForceDrivenModel::advance`]; set by its first call).
+    t_origin: Option<f64>,
 }
 
 impl std::fmt::Debug for FmuForceModel {
@@ -363,6 +366,7 @@ impl FmuForceModel {
             t_fmu: 0.0,
             steps: 0,
             last: ForceModelOutputs::default(),
+            t_origin: None,
         };
         m.last = m.read_outputs()?;
         Ok(m)
@@ -433,5 +437,22 @@ impl FmuForceModel {
         self.t_fmu += h_s;
         self.last = self.read_outputs()?;
         Ok(self.last)
+    }
+}
+
+/// The real-time bridge's model mode: advance on the host clock (the first call fixes the
+/// host-time origin and only reads the pose; steps shorter than 1 µs are skipped).
+impl ForceDrivenModel for FmuForceModel {
+    fn advance(&mut self, force_n: f64, torque_nm: f64, t_s: f64) -> Result<ModelPose> {
+        let origin = *self.t_origin.get_or_insert(t_s);
+        let h = (t_s - origin) - self.t_fmu;
+        if h > 1e-6 {
+            self.step(force_n, torque_nm, h)?;
+        }
+        Ok(ModelPose {
+            t_s,
+            depth_m: self.last.depth_m,
+            roll_rad: self.last.roll_rad,
+        })
     }
 }

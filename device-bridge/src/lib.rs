@@ -81,6 +81,8 @@ pub mod fig8;
 #[cfg(feature = "fmu")]
 pub mod fmu;
 pub mod host;
+#[cfg(feature = "fmu")]
+pub mod lockstep;
 pub mod mechanism;
 pub mod motor;
 pub mod protocol;
