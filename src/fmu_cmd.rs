@@ -1,52 +1,129 @@
-//! `ves fmu build`: build the `VesEndoscope` FMU binary with cargo and package
-//! `VesEndoscope.fmu` (see `ves_endoscope_fmu::package`).
+//! `ves fmu build`: build the FMU binaries with cargo and package `VesEndoscope.fmu`,
+//! `VesRig.fmu` and `VesController.fmu` (see `ves_endoscope_fmu::package`,
+//! `ves_rig_fmu::package`, `ves_controller_fmu::package`; all write through
+//! `ves_fmi_export::package`).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
-use clap::Subcommand;
-use ves_endoscope_fmu::package;
+use anyhow::{bail, Context, Result};
+use clap::{Subcommand, ValueEnum};
+use ves_fmi_export::package::{self as pkg, PackageError};
+
+/// Which FMU(s) `ves fmu build` builds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Model {
+    /// `VesEndoscope.fmu` (the physics, CS + ME).
+    Endoscope,
+    /// `VesRig.fmu` (the roller rig mechanism as a plant, CS).
+    Rig,
+    /// `VesController.fmu` (the rig's host controller / servo, CS).
+    Controller,
+    /// All three.
+    All,
+}
 
 #[derive(Subcommand)]
 pub enum FmuAction {
-    /// Build the FMU binary (`cargo build -p ves-endoscope-fmu --release`, `$CARGO` if set)
-    /// and write `<target dir>/fmu/VesEndoscope.fmu`.
+    /// Build the FMU binaries (`cargo build -p <crate> --release`, `$CARGO` if set) and write
+    /// `<target dir>/fmu/{VesEndoscope,VesRig,VesController}.fmu`.
     Build {
-        /// Build the binary with the dev profile instead of release.
+        /// Which FMU to build (default: all; with `--out` or `--library` and no `--model`:
+        /// endoscope, as before the rig FMUs existed).
+        #[arg(long, value_enum)]
+        model: Option<Model>,
+        /// Build the binaries with the dev profile instead of release.
         #[arg(long)]
         debug: bool,
-        /// Output file (default: `<target dir>/fmu/VesEndoscope.fmu`, the target dir being
-        /// `$CARGO_TARGET_DIR` or `<workspace>/target`).
+        /// Output file (only with a single `--model`; default: `<target dir>/fmu/<id>.fmu`,
+        /// the target dir being `$CARGO_TARGET_DIR` or `<workspace>/target`).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Package this already built `libves_endoscope_fmu.so` instead of running cargo.
+        /// Package this already built shared library instead of running cargo (only with a
+        /// single `--model`; for rig/controller it must have been built with
+        /// `--features export`).
         #[arg(long)]
         library: Option<PathBuf>,
     },
 }
 
+/// Size and entry names of a written `.fmu`.
+type Packaged = Result<(u64, Vec<String>), PackageError>;
+
+/// One FMU kind: how to build its binary and package it.
+struct Kind {
+    id: &'static str,
+    guid: fn() -> &'static str,
+    build: fn(&str, &Path, bool) -> Result<PathBuf, PackageError>,
+    package: fn(&Path, &Path) -> Packaged,
+}
+
+fn kinds(model: Model) -> Vec<Kind> {
+    let endoscope = Kind {
+        id: ves_endoscope_fmu::vars::MODEL_IDENTIFIER,
+        guid: ves_endoscope_fmu::vars::guid,
+        build: ves_endoscope_fmu::package::cargo_build,
+        package: |lib, out| {
+            ves_endoscope_fmu::package::build_fmu(lib, out).map(|r| (r.bytes, r.entries))
+        },
+    };
+    let rig = Kind {
+        id: ves_rig_fmu::vars::MODEL_IDENTIFIER,
+        guid: ves_rig_fmu::vars::guid,
+        build: ves_rig_fmu::package::cargo_build,
+        package: |lib, out| ves_rig_fmu::package::build_fmu(lib, out).map(|r| (r.bytes, r.entries)),
+    };
+    let controller = Kind {
+        id: ves_controller_fmu::vars::MODEL_IDENTIFIER,
+        guid: ves_controller_fmu::vars::guid,
+        build: ves_controller_fmu::package::cargo_build,
+        package: |lib, out| {
+            ves_controller_fmu::package::build_fmu(lib, out).map(|r| (r.bytes, r.entries))
+        },
+    };
+    match model {
+        Model::Endoscope => vec![endoscope],
+        Model::Rig => vec![rig],
+        Model::Controller => vec![controller],
+        Model::All => vec![endoscope, rig, controller],
+    }
+}
+
 pub fn run(action: FmuAction) -> Result<()> {
     match action {
         FmuAction::Build {
+            model,
             debug,
             out,
             library,
         } => {
-            let target = package::target_dir();
-            let lib = match library {
-                Some(l) => l,
-                None => {
-                    let profile = if debug { "debug" } else { "release" };
-                    package::cargo_build(profile, &target, false)?
-                }
-            };
-            let out = out.unwrap_or_else(|| package::default_output(&target));
-            let r = package::build_fmu(&lib, &out)
-                .with_context(|| format!("packaging {}", out.display()))?;
-            println!("binary        {}", lib.display());
-            println!("guid          {}", r.guid);
-            println!("entries       {}", r.entries.join(", "));
-            println!("fmu           {} ({} bytes)", r.path.display(), r.bytes);
+            let model = model.unwrap_or(if out.is_some() || library.is_some() {
+                Model::Endoscope
+            } else {
+                Model::All
+            });
+            let ks = kinds(model);
+            if ks.len() > 1 && (out.is_some() || library.is_some()) {
+                bail!("--out and --library need a single --model (endoscope, rig or controller)");
+            }
+            let target = pkg::target_dir();
+            let profile = if debug { "debug" } else { "release" };
+            for k in ks {
+                let lib = match &library {
+                    Some(l) => l.clone(),
+                    None => (k.build)(profile, &target, false)
+                        .with_context(|| format!("building the {} binary", k.id))?,
+                };
+                let out = out
+                    .clone()
+                    .unwrap_or_else(|| pkg::default_output(&target, k.id));
+                let (bytes, entries) = (k.package)(&lib, &out)
+                    .with_context(|| format!("packaging {}", out.display()))?;
+                println!("{}", k.id);
+                println!("  binary      {}", lib.display());
+                println!("  guid        {}", (k.guid)());
+                println!("  entries     {}", entries.join(", "));
+                println!("  fmu         {} ({bytes} bytes)", out.display());
+            }
             Ok(())
         }
     }
