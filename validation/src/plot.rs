@@ -179,6 +179,28 @@ pub fn draw_panels(
     Ok(())
 }
 
+/// Tick label of a log axis: `1e-6`, `2e-6`, `5e-3` (plotters' default prints the computed
+/// tick values, e.g. `2.0000000004e-6`).
+#[must_use]
+pub fn log_tick(v: &f64) -> String {
+    if !(v.is_finite() && *v > 0.0) {
+        return format!("{v}");
+    }
+    let exp = v.log10().floor();
+    let mant = v / 10f64.powf(exp);
+    // Rounding can give 10.0 (v just below a power of ten).
+    let (mant, exp) = if (mant - 10.0).abs() < 1e-6 {
+        (1.0, exp + 1.0)
+    } else {
+        (mant, exp)
+    };
+    if (mant - mant.round()).abs() < 1e-6 {
+        format!("{}e{}", mant.round() as i64, exp as i64)
+    } else {
+        format!("{mant:.1}e{}", exp as i64)
+    }
+}
+
 /// Draws one panel into a drawing area.
 pub fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Result<()>
 where
@@ -210,15 +232,19 @@ where
     macro_rules! body {
         ($chart:expr, $fx:expr, $fy:expr) => {{
             let mut chart = $chart;
-            chart
-                .configure_mesh()
-                .x_desc(&p.x_label)
+            let mut mesh = chart.configure_mesh();
+            mesh.x_desc(&p.x_label)
                 .y_desc(&p.y_label)
                 .label_style(("sans-serif", 13))
                 .axis_desc_style(("sans-serif", 14))
-                .light_line_style(RGBColor(235, 235, 235))
-                .draw()
-                .map_err(e)?;
+                .light_line_style(RGBColor(235, 235, 235));
+            if xlog {
+                mesh.x_label_formatter(&log_tick);
+            }
+            if ylog {
+                mesh.y_label_formatter(&log_tick);
+            }
+            mesh.draw().map_err(e)?;
             let fx = $fx;
             let fy = $fy;
             for (x, label) in &p.vlines {
@@ -285,12 +311,17 @@ where
                 if !s.label.is_empty() {
                     any_label = true;
                     let style = s.style;
-                    anno.label(s.label.clone())
-                        .legend(move |(x, y)| match style {
-                            Style::Points(r) => Circle::new((x + 10, y), r, c.filled()).into_dyn(),
-                            _ => PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
-                                .into_dyn(),
-                        });
+                    // A legend sample is a solid stroke: name the dashed series' style.
+                    let text = if matches!(style, Style::Dashed) {
+                        format!("{} (dashed)", s.label)
+                    } else {
+                        s.label.clone()
+                    };
+                    anno.label(text).legend(move |(x, y)| match style {
+                        Style::Points(r) => Circle::new((x + 10, y), r, c.filled()).into_dyn(),
+                        _ => PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                            .into_dyn(),
+                    });
                 }
             }
             if any_label {
@@ -345,4 +376,18 @@ where
 /// Converts an `anyhow`-incompatible plotters error (for callers drawing directly).
 pub fn perr<E: std::fmt::Debug>(err: E) -> anyhow::Error {
     e(err)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::log_tick;
+
+    #[test]
+    fn log_ticks_are_short() {
+        assert_eq!(log_tick(&2.0000000004e-6), "2e-6");
+        assert_eq!(log_tick(&1e-15), "1e-15");
+        assert_eq!(log_tick(&9.999999999e-4), "1e-3");
+        assert_eq!(log_tick(&2.5e3), "2.5e3");
+        assert_eq!(log_tick(&1.0), "1e0");
+    }
 }
