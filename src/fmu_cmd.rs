@@ -1,7 +1,8 @@
 //! `ves fmu build`: build the FMU binaries with cargo and package `VesEndoscope.fmu`,
 //! `VesRig.fmu` and `VesController.fmu` (see `ves_endoscope_fmu::package`,
 //! `ves_rig_fmu::package`, `ves_controller_fmu::package`; all write through
-//! `ves_fmi_export::package`).
+//! `ves_fmi_export::package`); with all three, also the `VesRigSystem.ssp` wiring them
+//! (`ves_device_bridge::ssp`).
 
 use std::path::{Path, PathBuf};
 
@@ -25,7 +26,8 @@ pub enum Model {
 #[derive(Subcommand)]
 pub enum FmuAction {
     /// Build the FMU binaries (`cargo build -p <crate> --release`, `$CARGO` if set) and write
-    /// `<target dir>/fmu/{VesEndoscope,VesRig,VesController}.fmu`.
+    /// `<target dir>/fmu/{VesEndoscope,VesRig,VesController}.fmu` (and, with all three,
+    /// `VesRigSystem.ssp`).
     Build {
         /// Which FMU to build (default: all; with `--out` or `--library` and no `--model`:
         /// endoscope, as before the rig FMUs existed).
@@ -123,6 +125,16 @@ pub fn run(action: FmuAction) -> Result<()> {
                 println!("  guid        {}", (k.guid)());
                 println!("  entries     {}", entries.join(", "));
                 println!("  fmu         {} ({bytes} bytes)", out.display());
+            }
+            if model == Model::All {
+                // All three FMUs are in <target>/fmu/: wire them into the co-simulation system.
+                let dir = target.join("fmu");
+                let ssp = dir.join("VesRigSystem.ssp");
+                let r = ves_device_bridge::ssp::build_ssp(&dir, &ssp)
+                    .with_context(|| format!("writing {}", ssp.display()))?;
+                println!("VesRigSystem");
+                println!("  connections {}", r.connections);
+                println!("  ssp         {} ({} bytes)", r.path.display(), r.bytes);
             }
             Ok(())
         }
