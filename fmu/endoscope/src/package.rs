@@ -206,6 +206,17 @@ pub fn library_path(target_dir: &Path, profile: &str) -> PathBuf {
     pkg::library_path(target_dir, profile, LIB_STEM)
 }
 
+/// For tests and benches: builds the FMU binary with the cargo target directory and profile
+/// of the running executable (`<target>/<profile>/deps/x`) and packages it as
+/// `<target>/fmu-test/<profile>/VesEndoscope-<tag>-<pid>.fmu`.
+pub fn build_for_tests(tag: &str) -> Result<PathBuf, PackageError> {
+    let (target, profile) = pkg::exe_target_and_profile();
+    let lib = cargo_build(&profile, &target, true)?;
+    let out = pkg::test_output(&target, &profile, vars::MODEL_IDENTIFIER, tag);
+    build_fmu(&lib, &out)?;
+    Ok(out)
+}
+
 /// Runs `$CARGO build -p ves-endoscope-fmu` (`cargo` if `CARGO` is unset) for `profile`
 /// ("release", "debug"/"dev", or a custom profile) with the given target directory, and
 /// returns the built library's path.

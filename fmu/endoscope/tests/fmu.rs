@@ -640,7 +640,7 @@ fn archive_layout_and_guid() {
         vars::guid()
     );
     // Deterministic: packaging again gives identical bytes.
-    let (target, profile) = target_and_profile();
+    let (target, profile) = ves_fmi_export::package::exe_target_and_profile();
     let lib = ves_endoscope_fmu::package::library_path(&target, &profile);
     let again = path.with_extension("again.fmu");
     ves_endoscope_fmu::package::build_fmu(&lib, &again).unwrap();

@@ -3,7 +3,7 @@
 //! code), imports it through the `fmi` crate and captures the FMU's log messages.
 #![allow(dead_code)]
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::{Mutex, Once, OnceLock};
 
 use fmi::fmi2::import::Fmi2Import;
@@ -13,37 +13,11 @@ use ves_endoscope_fmu::package;
 
 pub use ves_endoscope_fmu::vars::{self, vr};
 
-/// `(target dir, profile dir name)` of the running test binary (`<target>/<profile>/deps/x`).
-pub fn target_and_profile() -> (PathBuf, String) {
-    let exe = std::env::current_exe().expect("current_exe");
-    let profile_dir = exe
-        .parent()
-        .and_then(Path::parent)
-        .expect("test binary lives in <target>/<profile>/deps");
-    let target = profile_dir.parent().expect("target dir").to_owned();
-    let profile = profile_dir
-        .file_name()
-        .and_then(|s| s.to_str())
-        .expect("profile dir name")
-        .to_owned();
-    (target, profile)
-}
-
 /// The packaged FMU, built once per test binary.
 pub fn fmu_path() -> PathBuf {
     static P: OnceLock<PathBuf> = OnceLock::new();
-    P.get_or_init(|| {
-        let (target, profile) = target_and_profile();
-        let lib = package::cargo_build(&profile, &target, true).expect("build the FMU binary");
-        let out = target.join("fmu-test").join(&profile).join(format!(
-            "{}-{}.fmu",
-            vars::MODEL_IDENTIFIER,
-            std::process::id()
-        ));
-        package::build_fmu(&lib, &out).expect("package the FMU");
-        out
-    })
-    .clone()
+    P.get_or_init(|| package::build_for_tests("test").expect("build and package the FMU"))
+        .clone()
 }
 
 /// A fresh import (own temporary directory, own copy of the shared library).
