@@ -73,3 +73,56 @@ pub use model::{
 };
 pub use table::{BaseType, Causality, Initial, VarSpec, VarType, Variability};
 pub use write::format_f64;
+
+/// Defines the accessors every VES FMU derives from its one variable table, in the module
+/// that has `fn meta() -> FmuMeta` and `fn table() -> &'static [VarSpec]`:
+/// `model_description()` (validated, built once), `guid()`, `model_description_xml()`,
+/// `documentation_html()` (titled `$title`), plus a unit test that the table is valid, the XML
+/// round-trips and the GUID is the one recomputed from the description.
+///
+/// ```text
+/// ves_modeldescription::fmu_description!("VesRig", "VesRig FMU: model variables");
+/// ```
+#[macro_export]
+macro_rules! fmu_description {
+    ($model:literal, $title:expr) => {
+        /// The model description (validated against the variable table, built once).
+        pub fn model_description() -> &'static $crate::ModelDescription {
+            static MD: ::std::sync::OnceLock<$crate::ModelDescription> =
+                ::std::sync::OnceLock::new();
+            MD.get_or_init(|| {
+                $crate::ModelDescription::from_table(&meta(), table()).unwrap_or_else(|e| {
+                    panic!(concat!($model, " variable table is invalid: {}"), e)
+                })
+            })
+        }
+
+        /// The GUID, derived from the model description (shared by the XML and the binary).
+        pub fn guid() -> &'static str {
+            model_description().guid()
+        }
+
+        /// modelDescription.xml text.
+        pub fn model_description_xml() -> String {
+            model_description()
+                .to_xml_string()
+                .unwrap_or_else(|e| panic!("cannot write modelDescription.xml: {e}"))
+        }
+
+        /// documentation/index.html text: the generated variables table.
+        pub fn documentation_html() -> String {
+            $crate::documentation::variables_html_titled($title, table())
+        }
+
+        #[cfg(test)]
+        mod fmu_description_tests {
+            #[test]
+            fn table_is_valid_and_xml_round_trips() {
+                let md = super::model_description();
+                let xml = super::model_description_xml();
+                assert_eq!(&$crate::ModelDescription::from_xml_str(&xml).unwrap(), md);
+                assert_eq!(md.compute_guid().unwrap(), super::guid());
+            }
+        }
+    };
+}

@@ -19,7 +19,7 @@ use std::sync::OnceLock;
 use ves_device_bridge::RigConfig;
 use ves_fmi_export::{Causality, VarSpec, VarType, Variability, LOG_CATEGORIES};
 use ves_modeldescription::{
-    BaseUnit, CoSimulationCaps, DefaultExperiment, FmuMeta, LogCategory, ModelDescription, Unit,
+    BaseUnit, CoSimulationCaps, DefaultExperiment, FmuMeta, LogCategory, Unit,
 };
 
 /// `modelIdentifier` (names `binaries/linux64/VesRig.so`).
@@ -438,46 +438,11 @@ pub fn meta() -> FmuMeta {
     m
 }
 
-/// The model description (validated, built once).
-pub fn model_description() -> &'static ModelDescription {
-    static MD: OnceLock<ModelDescription> = OnceLock::new();
-    MD.get_or_init(|| {
-        ModelDescription::from_table(&meta(), table())
-            .unwrap_or_else(|e| panic!("VesRig variable table is invalid: {e}"))
-    })
-}
-
-/// The GUID, derived from the table.
-pub fn guid() -> &'static str {
-    model_description().guid()
-}
-
-/// modelDescription.xml text.
-pub fn model_description_xml() -> String {
-    model_description()
-        .to_xml_string()
-        .unwrap_or_else(|e| panic!("cannot write modelDescription.xml: {e}"))
-}
-
-/// documentation/index.html: the variables table.
-pub fn documentation_html() -> String {
-    ves_modeldescription::documentation::variables_html_titled(
-        "VesRig FMU (co-simulation): model variables",
-        table(),
-    )
-}
+ves_modeldescription::fmu_description!("VesRig", "VesRig FMU (co-simulation): model variables");
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn table_is_valid_and_xml_round_trips() {
-        let md = model_description();
-        let xml = model_description_xml();
-        assert_eq!(ModelDescription::from_xml_str(&xml).unwrap(), *md);
-        assert_eq!(md.compute_guid().unwrap(), guid());
-    }
 
     #[test]
     fn contract_names_exist() {

@@ -23,8 +23,7 @@ use std::sync::OnceLock;
 
 use ves_fmi_export::{Causality, Initial, VarSpec, VarType, Variability, LOG_CATEGORIES};
 use ves_modeldescription::{
-    BaseUnit, CoSimulationCaps, DefaultExperiment, FmuMeta, LogCategory, ModelDescription,
-    ModelExchangeCaps, Unit,
+    BaseUnit, CoSimulationCaps, DefaultExperiment, FmuMeta, LogCategory, ModelExchangeCaps, Unit,
 };
 use ves_physics::{DriveMode, Scenario};
 
@@ -721,46 +720,18 @@ pub fn meta() -> FmuMeta {
     m
 }
 
-/// The complete model description (validated; built once).
-pub fn model_description() -> &'static ModelDescription {
-    static MD: OnceLock<ModelDescription> = OnceLock::new();
-    MD.get_or_init(|| {
-        ModelDescription::from_table(&meta(), table())
-            .unwrap_or_else(|e| panic!("VesEndoscope variable table is invalid: {e}"))
-    })
-}
-
-/// The GUID (`ModelDescription::from_table(..).guid()`), shared by XML and binary.
-pub fn guid() -> &'static str {
-    model_description().guid()
-}
-
-/// modelDescription.xml text.
-pub fn model_description_xml() -> String {
-    model_description()
-        .to_xml_string()
-        .unwrap_or_else(|e| panic!("cannot write modelDescription.xml: {e}"))
-}
-
-/// documentation/index.html text: the generated variables table plus an introduction.
-pub fn documentation_html() -> String {
-    ves_modeldescription::documentation::variables_html_titled(
-        "VesEndoscope FMU: model variables",
-        table(),
-    )
-}
+ves_modeldescription::fmu_description!("VesEndoscope", "VesEndoscope FMU: model variables");
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
-    fn table_is_valid_and_xml_round_trips() {
-        let md = model_description();
-        let xml = model_description_xml();
-        assert_eq!(ModelDescription::from_xml_str(&xml).unwrap(), *md);
-        assert_eq!(md.compute_guid().unwrap(), guid());
-        assert_eq!(md.model_structure.derivatives.len(), N_STATES);
+    fn one_derivative_per_state() {
+        assert_eq!(
+            model_description().model_structure.derivatives.len(),
+            N_STATES
+        );
     }
 
     #[test]
