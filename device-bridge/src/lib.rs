@@ -25,6 +25,9 @@
 //!   model of the physics with passivity damping b > K·T/2 + |B|.
 //! * Wire ([`protocol`], [`transport`], `PROTOCOL.md`): versioned little-endian frames with
 //!   CRC-32 and sequence checks over UDP or SLIP-framed serial.
+//! * Time grid ([`plant::Plant`]): the plant stepped in fixed internal steps with the hand
+//!   evaluated at every one and one sensor sample per frame; the virtual rig and the `VesRig`
+//!   co-simulation FMU both run it, so they compute the same thing.
 //! * Without hardware: [`virtual_rig::run_virtual_rig`] serves the plant behind the protocol
 //!   with a scripted hand ([`script`]); [`fig8`] reproduces the paper's Fig. 8 in-process.
 //! * Bridge process ([`bridge::run_bridge`], behind `ves bridge`): the 1 kHz host loop over a
@@ -85,6 +88,7 @@ pub mod host;
 pub mod lockstep;
 pub mod mechanism;
 pub mod motor;
+pub mod plant;
 pub mod protocol;
 pub mod roller;
 pub mod rt;

@@ -9,7 +9,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::RigConfig;
 use crate::error::Result;
-use crate::mechanism::{Rig, RigOutputs};
+use crate::mechanism::{HandInput, Rig, RigOutputs};
+use crate::plant::{HandSource, Plant};
 use crate::protocol::*;
 use crate::script::HandScript;
 use crate::transport::{Transport, UdpTransport, RECV_BUF_LEN};
@@ -59,8 +60,11 @@ pub fn status_from_outputs(
 /// The firmware-side logic around a simulated [`Rig`].
 #[derive(Debug, Clone)]
 pub struct VirtualRig {
-    rig: Rig,
-    script: HandScript,
+    /// The mechanism on its time grid, the hand script evaluated at every internal step (the
+    /// same stepping scheme as the `VesRig` FMU).
+    plant: Plant,
+    /// Outputs of the last tick.
+    last_out: Option<RigOutputs>,
     rx: FrameReceiver,
     seq: u32,
     voltages: [f64; 2],
@@ -79,8 +83,8 @@ impl VirtualRig {
     /// A rig at rest, motors off, waiting for commands.
     pub fn new(cfg: &RigConfig, script: HandScript) -> Result<Self> {
         Ok(Self {
-            rig: Rig::new(cfg)?,
-            script,
+            plant: Plant::new(cfg, script, HandSource::Script, cfg.plant.max_step_s, 0.0)?,
+            last_out: None,
             rx: FrameReceiver::new(FrameType::Command),
             seq: 0,
             voltages: [0.0; 2],
@@ -98,7 +102,7 @@ impl VirtualRig {
 
     /// The plant.
     pub fn rig(&self) -> &Rig {
-        &self.rig
+        &self.plant.rig
     }
 
     /// Receive counters.
@@ -111,7 +115,7 @@ impl VirtualRig {
         let Ok(Frame::Command(c)) = self.rx.accept(bytes) else {
             return false;
         };
-        let t = self.rig.time_s();
+        let t = self.plant.rig.time_s();
         let rising = c.flags & !self.prev_flags;
         self.prev_flags = c.flags;
         self.last_cmd_t = Some(t);
@@ -122,10 +126,10 @@ impl VirtualRig {
             self.fault = FAULT_NONE;
         }
         if rising & CMD_ZERO_ENCODERS != 0 {
-            let s = self.rig.scope_state();
+            let s = self.plant.rig.scope_state();
             self.zero = crate::sensor::Encoders::new(
-                &self.rig.config().encoders,
-                self.rig.config().scope.radius_m(),
+                &self.plant.rig.config().encoders,
+                self.plant.rig.config().scope.radius_m(),
             )
             .counts(s.depth_m, s.roll_rad);
         }
@@ -139,7 +143,7 @@ impl VirtualRig {
 
     /// Advance the plant by `dt_s` and produce the status frame.
     pub fn tick(&mut self, dt_s: f64) -> (RigOutputs, StatusFrame) {
-        let t = self.rig.time_s();
+        let t = self.plant.rig.time_s();
         if let Some(tc) = self.last_cmd_t {
             if t - tc > self.timeout_s && self.fault == FAULT_NONE {
                 self.fault = FAULT_COMMAND_TIMEOUT;
@@ -151,10 +155,19 @@ impl VirtualRig {
         } else {
             [false; 2]
         };
-        self.rig.set_motor_enabled(energised);
+        self.plant.rig.set_motor_enabled(energised);
         let v = [0, 1].map(|i| if energised[i] { self.voltages[i] } else { 0.0 });
-        let hand = self.script.input_at(t + dt_s);
-        let mut out = self.rig.step(dt_s, v, hand);
+        let u = [v[0], v[1], 0.0, 0.0, 0.0, 0.0];
+        let mut out = match self.plant.do_step(self.plant.t, dt_s, &u) {
+            Some(o) => o,
+            // A tick within the grid tolerance (≤ 1e-9 of the internal step): nothing moved,
+            // report the state as it is.
+            None => match &self.last_out {
+                Some(o) => o.clone(),
+                None => self.plant.rig.step(dt_s, v, HandInput::RELEASED),
+            },
+        };
+        self.last_out = Some(out.clone());
         out.encoder_counts = [
             out.encoder_counts[0] - self.zero[0],
             out.encoder_counts[1] - self.zero[1],

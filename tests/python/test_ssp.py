@@ -128,31 +128,30 @@ print(f"  fmpy at {STOP} s: rig scope depth {adv_rig * 100:.2f} cm, endoscope ad
 check(adv_rig > 0.05, "fmpy: the rig's scope went in more than 5 cm")
 
 # Why the runs differ at all, and the tolerances. Both step the same models with the same
-# inputs on the same grid, and up to t = 0.5 s they agree to rounding (checked below; the
-# measured thrust, sensor noise included, bit for bit). At t = 0.5 s the scripted hand
-# (hand.toml) starts its ramp: VesRig evaluates the script at its grid times t0 + k*h_int
-# (exactly 0.5, right-hand slope 4 cm/s, a 1.2 N one-step kick of the grip damper), the virtual
-# rig at its accumulated clock (2000 sub-steps of 0.25 ms = 0.49999999999997 s, slope 0). From
-# there the stiff, quantised loop (5 um encoder counts, stick-slip rollers, 10-count sensor
-# noise) carries the one-step difference as about one encoder count and a few 10 mN of thrust.
-# Other (smaller) differences: the virtual rig's motors are off (open circuit) until the first
-# enable where the rig FMU applies 0 V, and the hand pose inside a 1 ms step is interpolated
-# linearly by the virtual rig, evaluated per 0.25 ms sub-step by VesRig. An ordering or start-up
-# difference (e.g. one connection not delayed: 4 cm/s * 1 ms = 40 um) would exceed the bounds.
-T_KICK = 0.5
-pre = t_f < T_KICK - 1e-6
+# inputs on the same grid: the virtual rig and VesRig share the plant's stepping scheme
+# (`ves_device_bridge::plant::Plant`: 0.25 ms internal steps on a fixed grid, the hand script
+# evaluated at every one, one sensor sample of the averaged load per 1 ms frame). The runs agree
+# to rounding for the first second (checked below; the measured thrust, sensor noise included,
+# bit for bit). The one modelled difference: the virtual rig's motors are off (open circuit)
+# until the first enable where VesRig applies 0 V, a 1e-12 m difference in the scope depth from
+# t = 0.1 s. The stiff, quantised loop (5 um encoder counts, stick-slip rollers, 10-count sensor
+# noise) eventually turns such a rounding-level difference into one encoder count (first at
+# about 1.1 s) and a few 10 mN of thrust. An ordering or start-up difference (e.g. one
+# connection not delayed: 4 cm/s * 1 ms = 40 um) exceeds the bounds.
+T_EXACT = 1.0
+pre = t_f < T_EXACT + 1e-6
 for col, lcol, tol in [("Rig.scope_depth", "scope_depth_m", 1e-9),
                        ("Controller.thrust_force", "thrust_n", 1e-9),
                        ("Endoscope.insertion_depth_actual", "endo_depth_m", 1e-9)]:
     d = float(np.max(np.abs(np.asarray(res[col], dtype=float)[pre] - lock[lcol][pre])))
-    check(d <= tol, f"before the hand's ramp (t < {T_KICK} s) {col} agrees to rounding: "
+    check(d <= tol, f"up to t = {T_EXACT} s {col} agrees to rounding: "
                     f"max |diff| {d:.2g} (tol {tol:g})")
 
 COMPARE = [
     # (fmpy column, lockstep column, unit, scale for printing, max tol, rms tol)
-    ("Rig.scope_depth", "scope_depth_m", "um", 1e6, 15e-6, 4e-6),
-    ("Controller.thrust_force", "thrust_n", "N", 1.0, 0.3, 0.03),
-    ("Endoscope.insertion_depth_actual", "endo_depth_m", "um", 1e6, 15e-6, 4e-6),
+    ("Rig.scope_depth", "scope_depth_m", "um", 1e6, 10e-6, 1e-6),
+    ("Controller.thrust_force", "thrust_n", "N", 1.0, 0.15, 0.012),
+    ("Endoscope.insertion_depth_actual", "endo_depth_m", "um", 1e6, 10e-6, 1e-6),
 ]
 for col, lcol, unit, scale, tol_max, tol_rms in COMPARE:
     a, b = np.asarray(res[col], dtype=float), lock[lcol]

@@ -1,0 +1,232 @@
+//! The rig plant on a fixed time grid: the stepping scheme shared by the virtual rig (one
+//! [`Plant::do_step`] per status frame) and the `VesRig` co-simulation FMU (one per
+//! communication step), so that both run the same computation on the same grid.
+
+use crate::config::RigConfig;
+use crate::error::Result;
+use crate::mechanism::{HandInput, Rig, RigOutputs};
+use crate::roller::Wrench;
+use crate::script::HandScript;
+use crate::sensor::{scope_load_to_sensor_wrench, Encoders, ForceSensor};
+
+/// Where the hand's action comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HandSource {
+    /// The hand script, evaluated at the end of every internal step.
+    Script,
+    /// The hand pose inputs (`u[2..4]`: depth m, roll rad), through the rig's hand coupling.
+    Position,
+    /// The hand wrench inputs (`u[4..6]`: N, N·m).
+    Force,
+}
+
+/// Relative tolerance for "this internal step lands on the communication point".
+pub const GRID_EPS: f64 = 1e-9;
+
+/// What the FMU reports at a communication point.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Outputs {
+    /// Encoder counts (insertion, roll) at the end of the step.
+    pub encoder_counts: [i64; 2],
+    /// Raw force-sensor channels: one sample of the averaged load.
+    pub force_raw: [i32; 6],
+    /// Roller wrench on the scope averaged over the communication step.
+    pub scope_wrench: Wrench,
+    /// Scope insertion depth \[m\].
+    pub depth_m: f64,
+    /// Scope roll \[rad\].
+    pub roll_rad: f64,
+    /// Scope insertion speed \[m/s\].
+    pub v_m_s: f64,
+    /// Scope roll rate \[rad/s\].
+    pub omega_rad_s: f64,
+    /// What the hand exerts on the scope at the end of the step.
+    pub hand_wrench: Wrench,
+    /// Number of rollers slipping at the end of the step.
+    pub slipping: i32,
+    /// Motor currents \[A\] (linear, rotary).
+    pub motor_current_a: [f64; 2],
+    /// Motor speeds \[rad/s\].
+    pub motor_speed_rad_s: [f64; 2],
+    /// Voltages applied to the motors after clamping \[V\].
+    pub applied_voltage_v: [f64; 2],
+}
+
+/// The plant with its communication-step scheme (`u` = the held inputs in the order motor
+/// voltages `[0..2]`, hand pose `[2..4]`, hand wrench `[4..6]`):
+///
+/// * internal steps on the grid `t_start + k·h` (h = `internal_step`), the last one of a
+///   communication step shortened to land on the communication point (a communication point
+///   within `GRID_EPS·h` of a grid point is that grid point); each internal step is one
+///   [`Rig::step`] (which sub-steps further to `plant.max_step_s`);
+/// * inputs held (zero-order hold) over the communication step; the scripted hand is
+///   evaluated at the end of each internal step (as the virtual rig does per frame);
+/// * in position mode the hand velocity seen by the grip damper is the difference quotient
+///   of the `hand_position` inputs over the previous communication interval (0 on the first);
+/// * `force_raw`: one force-sensor sample (own [`ForceSensor`] with the config's calibration,
+///   offset and noise stream) of the roller wrench averaged (time-weighted) over the
+///   communication step — what a status frame at the communication rate carries.
+#[derive(Debug, Clone)]
+pub struct Plant {
+    /// The mechanism.
+    pub rig: Rig,
+    /// The force sensor sampled once per step (own noise stream).
+    pub sensor: ForceSensor,
+    /// The hand script ([`HandSource::Script`]).
+    pub script: HandScript,
+    /// Where the hand comes from.
+    pub hand_source: HandSource,
+    /// Internal step \[s\].
+    pub h: f64,
+    /// Start of the grid \[s\].
+    pub t_start: f64,
+    /// Plant time \[s\] (a grid point or a communication point).
+    pub t: f64,
+    /// Grid points passed.
+    pub k: u64,
+    /// Outputs of the last step.
+    pub out: Outputs,
+    prev_pos: Option<(f64, [f64; 2])>,
+}
+
+fn outputs_of(o: &RigOutputs, avg: Wrench, force_raw: [i32; 6]) -> Outputs {
+    Outputs {
+        encoder_counts: o.encoder_counts,
+        force_raw,
+        scope_wrench: avg,
+        depth_m: o.scope.depth_m,
+        roll_rad: o.scope.roll_rad,
+        v_m_s: o.scope.v_m_s,
+        omega_rad_s: o.scope.omega_rad_s,
+        hand_wrench: o.hand_wrench,
+        slipping: o.slipping.iter().filter(|s| **s).count() as i32,
+        motor_current_a: o.motor_current_a,
+        motor_speed_rad_s: o.motor_speed_rad_s,
+        applied_voltage_v: o.motor_voltage_v,
+    }
+}
+
+/// The configuration the plant's [`Rig`] runs with: `cfg` with `plant.max_step_s` raised by
+/// the relative grid tolerance [`GRID_EPS`], so that an internal step that is a multiple of
+/// the mechanism's sub-step up to rounding (0.25 ms computed as a difference of grid times)
+/// is not split into one extra, vanishing sub-step.
+pub fn plant_config(cfg: &RigConfig) -> RigConfig {
+    let mut c = cfg.clone();
+    c.plant.max_step_s *= 1.0 + GRID_EPS;
+    c
+}
+
+impl Plant {
+    /// A plant at rest at `t_start`.
+    pub fn new(
+        cfg: &RigConfig,
+        script: HandScript,
+        hand_source: HandSource,
+        h: f64,
+        t_start: f64,
+    ) -> Result<Self> {
+        let rig = Rig::new(&plant_config(cfg))?;
+        let sensor = ForceSensor::new(&cfg.force_sensor);
+        // Outputs at the start time: at rest, the sensor reading of zero load (taken on a
+        // copy, so the noise stream of the run is that of a rig switched on at t_start).
+        let force_raw = sensor.clone().measure(&scope_load_to_sensor_wrench(
+            Wrench::default(),
+            cfg.force_sensor.scope_axis_height_m,
+        ));
+        let s = rig.scope_state();
+        let out = Outputs {
+            encoder_counts: Encoders::new(&cfg.encoders, cfg.scope.radius_m())
+                .counts(s.depth_m, s.roll_rad),
+            force_raw,
+            ..Outputs::default()
+        };
+        Ok(Self {
+            rig,
+            sensor,
+            script,
+            hand_source,
+            h,
+            t_start,
+            t: t_start,
+            k: 0,
+            out,
+            prev_pos: None,
+        })
+    }
+
+    /// The hand during an internal step ending at `t_end`, from the held inputs.
+    fn hand(&self, t_end: f64, u: &[f64; 6], v_hand: [f64; 2]) -> HandInput {
+        match self.hand_source {
+            HandSource::Position => HandInput::Position {
+                depth_m: u[2],
+                roll_rad: u[3],
+                v_m_s: v_hand[0],
+                omega_rad_s: v_hand[1],
+            },
+            HandSource::Force => HandInput::Force {
+                force_n: u[4],
+                torque_nm: u[5],
+            },
+            HandSource::Script => self.script.input_at(t_end),
+        }
+    }
+
+    /// Advance from `t` (= the plant time) to `t + h_comm` with inputs `u` (vr order 0..5).
+    /// Returns the last internal step's [`RigOutputs`] with `force_raw` replaced by the
+    /// plant's sensor sample of the averaged load ([`Plant::out`] has the same), or `None`
+    /// when the step was too short to take (within `GRID_EPS·h` of the plant time).
+    pub fn do_step(&mut self, t: f64, h_comm: f64, u: &[f64; 6]) -> Option<RigOutputs> {
+        let t_end = t + h_comm;
+        let tol = GRID_EPS * self.h;
+        let pos = [u[2], u[3]];
+        let v_hand = match self.prev_pos {
+            Some((tp, p)) if t > tp => [(pos[0] - p[0]) / (t - tp), (pos[1] - p[1]) / (t - tp)],
+            _ => [0.0; 2],
+        };
+        self.prev_pos = Some((t, pos));
+        let volts = [u[0], u[1]];
+        let mut acc = Wrench::default();
+        let mut acc_dt = 0.0;
+        let mut last: Option<RigOutputs> = None;
+        loop {
+            let grid = self.t_start + (self.k + 1) as f64 * self.h;
+            let (target, on_grid) = if grid <= t_end + tol {
+                (grid, true)
+            } else {
+                (t_end, false)
+            };
+            let dt = target - self.t;
+            if dt <= tol {
+                if on_grid {
+                    self.k += 1;
+                    continue;
+                }
+                break;
+            }
+            let hand = self.hand(target, u, v_hand);
+            let o = self.rig.step(dt, volts, hand);
+            acc.force_n += o.roller_wrench.force_n * dt;
+            acc.torque_nm += o.roller_wrench.torque_nm * dt;
+            acc_dt += dt;
+            self.t = target;
+            if on_grid {
+                self.k += 1;
+            }
+            last = Some(o);
+            if !on_grid || (target - t_end).abs() <= tol {
+                break;
+            }
+        }
+        let o = last?;
+        let avg = Wrench {
+            force_n: acc.force_n / acc_dt,
+            torque_nm: acc.torque_nm / acc_dt,
+        };
+        let force_raw = self.sensor.measure(&scope_load_to_sensor_wrench(
+            -avg,
+            self.rig.config().force_sensor.scope_axis_height_m,
+        ));
+        self.out = outputs_of(&o, avg, force_raw);
+        Some(RigOutputs { force_raw, ..o })
+    }
+}
