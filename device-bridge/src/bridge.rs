@@ -50,6 +50,9 @@ use crate::safety::Fault;
 use crate::servo::{HapticModel, LocalModel, ServoMode};
 use crate::transport::{Transport, RECV_BUF_LEN};
 
+/// The last stretch before a cycle's deadline that the loop busy-polls instead of sleeping.
+pub const SPIN_WINDOW: Duration = Duration::from_micros(200);
+
 /// Longest the loop keeps cycling after a stop request to ramp the torque down.
 pub const STOP_RAMP_LIMIT: Duration = Duration::from_millis(50);
 
@@ -489,7 +492,11 @@ pub fn run_bridge_physics(
             if now >= deadline {
                 break;
             }
-            if let Some(n) = transport.recv_into(&mut buf, deadline - now)? {
+            // Sleep-poll until SPIN_WINDOW before the deadline, then poll without sleeping:
+            // a sleeping thread wakes up late by the timer slack and the scheduler's latency
+            // (tens to hundreds of µs on a loaded machine), a spinning one does not.
+            let slice = (deadline - now).saturating_sub(SPIN_WINDOW);
+            if let Some(n) = transport.recv_into(&mut buf, slice)? {
                 if let Ok(Frame::Status(st)) = rx.accept(&buf[..n]) {
                     let t = start.elapsed().as_secs_f64();
                     host.on_status(t, &st);
