@@ -3,7 +3,8 @@
 //! FMU and the variable. (The archive itself is run by fmpy in `tests/python/test_ssp.py`.)
 
 use ves_device_bridge::ssp::{
-    system_structure_xml, Causality, Descriptions, ModelDescription, CONNECTIONS, RECORDED_OUTPUTS,
+    system_structure_xml, Causality, Descriptions, ModelDescription, ScalarType, CONNECTIONS,
+    RECORDED_OUTPUTS,
 };
 
 fn descriptions() -> Descriptions {
@@ -77,6 +78,25 @@ fn a_wrong_causality_is_named() {
     let e = system_structure_xml(&d).unwrap_err().to_string();
     assert!(
         e.contains("VesEndoscope.fmu variable `thrust_force`") && e.contains("Input"),
+        "{e}"
+    );
+}
+
+/// fmpy 0.3.32 applies no parameter bindings: a binding that differs from the FMU's start value
+/// would make importers that ignore it run a different system, so it is refused.
+#[test]
+fn a_binding_that_differs_from_the_default_is_refused() {
+    let mut d = descriptions();
+    for v in &mut d.get_mut("Endoscope").unwrap().model_variables {
+        if v.name == "drive_mode" {
+            if let ScalarType::Integer(i) = &mut v.ty {
+                i.start = Some(1);
+            }
+        }
+    }
+    let e = system_structure_xml(&d).unwrap_err().to_string();
+    assert!(
+        e.contains("Endoscope.drive_mode") && e.contains("differs from the FMU's start value"),
         "{e}"
     );
 }

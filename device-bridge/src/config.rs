@@ -17,6 +17,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{range_err, BridgeError, Result};
 
+/// `device-bridge/rig.toml` (every value the documented default): the default rig
+/// configuration of the lockstep run, `VesRig.fmu` and `VesController.fmu` (`rig_config` = "").
+pub const DEFAULT_RIG_TOML: &str = include_str!("../rig.toml");
+
 /// Scope diameters the roller spacing can be adjusted to \[m\] (paper §3.5): endoscopes.
 pub const ENDOSCOPE_DIAMETER_RANGE_M: (f64, f64) = (0.008, 0.024);
 /// Scope diameters reachable "with a little improvement" \[m\] (paper §3.5): catheters.

@@ -35,13 +35,8 @@ use crate::script::HandScript;
 use crate::servo::ServoMode;
 use crate::virtual_rig::VirtualRig;
 
-/// `device-bridge/hand.toml`, the default hand script of the lockstep run and of `VesRig.fmu`
-/// (`hand_script` = "").
-pub const DEFAULT_HAND_TOML: &str = include_str!("../hand.toml");
-
-/// `device-bridge/rig.toml` (every value the documented default), `VesRig.fmu`'s and
-/// `VesController.fmu`'s default `rig_config`.
-pub const DEFAULT_RIG_TOML: &str = include_str!("../rig.toml");
+pub use crate::config::DEFAULT_RIG_TOML;
+pub use crate::script::DEFAULT_HAND_TOML;
 
 /// Options of [`run_lockstep`].
 #[derive(Debug, Clone, PartialEq)]
@@ -214,12 +209,25 @@ pub fn run_lockstep(
         let t = k as f64 * h;
         // ---- Rig: apply the previous command, advance by h.
         if let Some(c) = &command {
-            rig.handle_bytes(&encode_command(c));
+            if !rig.handle_bytes(&encode_command(c)) {
+                return Err(BridgeError::Model(format!(
+                    "lockstep step {k}: the virtual rig rejected command frame {}",
+                    c.seq
+                )));
+            }
         }
         let (out, st) = rig.tick(h);
-        // ---- Controller: the previous status frame and endoscope position.
-        if let Ok(Frame::Status(s)) = rx.accept(&encode_status(&status)) {
-            host.on_status(t, &s);
+        // ---- Controller: the previous status frame (all zero before the first step, as
+        // fmpy's connectors) and endoscope position. Only that all-zero frame may be refused.
+        match rx.accept(&encode_status(&status)) {
+            Ok(Frame::Status(s)) => host.on_status(t, &s),
+            Ok(_) => {
+                return Err(BridgeError::Model(format!(
+                    "lockstep step {k}: a status receiver returned another frame type"
+                )))
+            }
+            Err(r) if k > 0 => return Err(BridgeError::Frame(r)),
+            Err(_) => {}
         }
         host.on_model_position(t, endo_out.depth_m, endo_out.roll_rad);
         let cmd = host.cycle(t);

@@ -20,8 +20,12 @@ pub enum HandSource {
     Force,
 }
 
-/// Relative tolerance for "this internal step lands on the communication point".
-pub const GRID_EPS: f64 = 1e-9;
+/// Relative tolerance (× the internal step) for "this time is that grid point". Importers
+/// hand over communication points accumulated in floating point (fmpy adds the step size each
+/// time), which drift off the exact grid by ~1e-13 s per second of simulated time; 1e-6 of a
+/// step (0.25 ns at 0.25 ms) absorbs that for any practical run length and is far below any
+/// time constant of the rig.
+pub const GRID_EPS: f64 = 1e-6;
 
 /// What the FMU reports at a communication point.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

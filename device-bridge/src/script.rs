@@ -20,6 +20,10 @@ use serde::{Deserialize, Serialize};
 use crate::error::{range_err, BridgeError, Result};
 use crate::mechanism::HandInput;
 
+/// `device-bridge/hand.toml`: the default hand script of the lockstep run and of `VesRig.fmu`
+/// (`hand_script` = "").
+pub const DEFAULT_HAND_TOML: &str = include_str!("../hand.toml");
+
 /// A scalar profile over time (value and analytic time derivative).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]

@@ -10,9 +10,8 @@
 //!   Controller.motor_voltage[1..2] ──► Rig
 //! ```
 //!
-//! plus the impedance-mode signals (`Endoscope.handle_force/handle_torque` →
-//! `Controller.model_force/model_torque`), which model mode does not read. The connection table
-//! is [`CONNECTIONS`]; extra, unconnected output connectors ([`RECORDED_OUTPUTS`]) make fmpy
+//! (Impedance mode needs a motion-driven endoscope, i.e. a different system: it is not wired
+//! here.) The connection table is [`CONNECTIONS`]; extra, unconnected output connectors ([`RECORDED_OUTPUTS`]) make fmpy
 //! record the rig's true scope state and the controller's status. Every connector name is looked
 //! up in the FMU's `modelDescription.xml`: a missing variable, a wrong causality or mismatched
 //! types are errors naming the component, the FMU and the variable.
@@ -38,9 +37,8 @@ use std::path::{Path, PathBuf};
 
 use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
 use quick_xml::Writer;
-use ves_modeldescription::ScalarType;
 /// The model-description types the checks use (re-exported for callers and tests).
-pub use ves_modeldescription::{Causality, ModelDescription};
+pub use ves_modeldescription::{Causality, ModelDescription, ScalarType};
 
 /// Components: (SSD element name, FMU model identifier = file stem in `resources/`).
 pub const COMPONENTS: [(&str, &str); 3] = [
@@ -55,7 +53,7 @@ pub const SSP_FILE_NAME: &str = "VesRigSystem.ssp";
 /// One connection: (start element, start variable, end element, end variable).
 pub type Connection = (&'static str, &'static str, &'static str, &'static str);
 
-/// The model-mode loop (see the module docs), then the impedance-mode signals.
+/// The model-mode loop (see the module docs).
 pub const CONNECTIONS: &[Connection] = &[
     (
         "Rig",
@@ -77,6 +75,10 @@ pub const CONNECTIONS: &[Connection] = &[
     ("Rig", "force_raw[6]", "Controller", "force_raw[6]"),
     ("Controller", "motor_voltage[1]", "Rig", "motor_voltage[1]"),
     ("Controller", "motor_voltage[2]", "Rig", "motor_voltage[2]"),
+    // The motor drivers follow the controller's enable (open circuit while disabled, as the
+    // virtual rig and the firmware; false before the first step, as fmpy's zero connectors).
+    ("Controller", "enabled", "Rig", "motor_enable[1]"),
+    ("Controller", "enabled", "Rig", "motor_enable[2]"),
     ("Controller", "thrust_force", "Endoscope", "thrust_force"),
     ("Controller", "twist_torque", "Endoscope", "twist_torque"),
     (
@@ -86,13 +88,12 @@ pub const CONNECTIONS: &[Connection] = &[
         "model_depth",
     ),
     ("Endoscope", "roll_angle_actual", "Controller", "model_roll"),
-    // Impedance mode (controller `mode` = 3) renders these; model mode ignores them.
-    ("Endoscope", "handle_force", "Controller", "model_force"),
-    ("Endoscope", "handle_torque", "Controller", "model_torque"),
 ];
 
 /// Output connectors declared without a connection, so that masters record them.
 pub const RECORDED_OUTPUTS: &[(&str, &str)] = &[
+    ("Endoscope", "handle_force"),
+    ("Endoscope", "handle_torque"),
     ("Rig", "scope_depth"),
     ("Rig", "scope_roll"),
     ("Rig", "scope_velocity"),
@@ -104,7 +105,6 @@ pub const RECORDED_OUTPUTS: &[(&str, &str)] = &[
     ("Controller", "insertion_depth"),
     ("Controller", "roll_angle"),
     ("Controller", "fault"),
-    ("Controller", "enabled"),
 ];
 
 /// A parameter value of a binding.
@@ -245,6 +245,21 @@ fn lookup(
     })
 }
 
+/// The start value of a parameter in its FMU's model description.
+fn start_value(mds: &Descriptions, element: &str, var: &str) -> Option<ParamValue> {
+    let v = mds
+        .get(element)?
+        .model_variables
+        .iter()
+        .find(|v| v.name == var)?;
+    match &v.ty {
+        ScalarType::Real(r) => r.start.map(ParamValue::Real),
+        ScalarType::Integer(i) => i.start.map(ParamValue::Integer),
+        ScalarType::Boolean(b) => b.start.map(ParamValue::Boolean),
+        ScalarType::String(_) => None,
+    }
+}
+
 type Xw = Writer<Vec<u8>>;
 
 fn xml_err(e: impl std::fmt::Display) -> SspError {
@@ -308,6 +323,15 @@ pub fn system_structure_xml(mds: &Descriptions) -> Result<String, SspError> {
         if !ok {
             return Err(SspError::Variable(format!(
                 "parameter {el}.{var}: binding {val:?} does not match the FMU's type {t:?}"
+            )));
+        }
+        // fmpy 0.3.32 applies no bindings: the system must be the intended one at the FMUs'
+        // defaults, so a binding that differs from the start value is an error.
+        let start = start_value(mds, el, var);
+        if start != Some(val) {
+            return Err(SspError::Variable(format!(
+                "parameter {el}.{var}: binding {val:?} differs from the FMU's start value \
+                 {start:?} (importers that ignore bindings would run a different system)"
             )));
         }
     }

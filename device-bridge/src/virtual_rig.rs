@@ -9,8 +9,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::RigConfig;
 use crate::error::Result;
-use crate::mechanism::{HandInput, Rig, RigOutputs};
-use crate::plant::{HandSource, Plant};
+use crate::mechanism::{Rig, RigOutputs};
+use crate::plant::{HandSource, Plant, GRID_EPS};
 use crate::protocol::*;
 use crate::script::HandScript;
 use crate::transport::{Transport, UdpTransport, RECV_BUF_LEN};
@@ -158,13 +158,19 @@ impl VirtualRig {
         self.plant.rig.set_motor_enabled(energised);
         let v = [0, 1].map(|i| if energised[i] { self.voltages[i] } else { 0.0 });
         let u = [v[0], v[1], 0.0, 0.0, 0.0, 0.0];
-        let mut out = match self.plant.do_step(self.plant.t, dt_s, &u) {
+        // A tick shorter than the plant's grid tolerance is stretched to twice it (≤ 0.5 ns),
+        // so that every tick advances the plant on its grid and reports fresh outputs.
+        let dt = dt_s.max(2.0 * GRID_EPS * self.plant.h);
+        let mut out = match self.plant.do_step(self.plant.t, dt, &u) {
             Some(o) => o,
-            // A tick within the grid tolerance (≤ 1e-9 of the internal step): nothing moved,
-            // report the state as it is.
+            // Not reached (a step of more than the tolerance is always taken); report the
+            // previous outputs rather than step the mechanism off the plant's grid.
             None => match &self.last_out {
                 Some(o) => o.clone(),
-                None => self.plant.rig.step(dt_s, v, HandInput::RELEASED),
+                None => self
+                    .plant
+                    .do_step(self.plant.t, self.plant.h, &u)
+                    .unwrap_or_else(|| unreachable!("a full internal step is always taken")),
             },
         };
         self.last_out = Some(out.clone());

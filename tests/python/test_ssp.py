@@ -51,7 +51,11 @@ with zipfile.ZipFile(SSP) as z:
 check(names == sorted(names), "zip entries sorted")
 for fmu in ["VesEndoscope", "VesRig", "VesController"]:
     check(f"resources/{fmu}.fmu" in names, f"resources/{fmu}.fmu present")
-ssd, t_read = timed(read_ssd, SSP)  # validates against SystemStructureDescription.xsd
+try:
+    ssd, t_read = timed(read_ssd, SSP)  # validates against SystemStructureDescription.xsd
+except Exception as e:  # fmpy raises on a schema violation
+    check(False, f"SystemStructure.ssd validates against fmpy's SSP 1.0 schema: {e}")
+    sys.exit(1)
 check(True, f"SystemStructure.ssd validates against fmpy's SSP 1.0 schema ({t_read:.2f} s)")
 system = ssd.system
 comps = {c.name: c for c in system.elements}
@@ -127,42 +131,32 @@ print(f"  fmpy at {STOP} s: rig scope depth {adv_rig * 100:.2f} cm, endoscope ad
       f"{adv_endo * 100:.2f} cm, thrust {res['Controller.thrust_force'][-1]:.3f} N")
 check(adv_rig > 0.05, "fmpy: the rig's scope went in more than 5 cm")
 
-# Why the runs differ at all, and the tolerances. Both step the same models with the same
-# inputs on the same grid: the virtual rig and VesRig share the plant's stepping scheme
+# The two runs are the same computation: the virtual rig and VesRig share the plant's stepping
 # (`ves_device_bridge::plant::Plant`: 0.25 ms internal steps on a fixed grid, the hand script
-# evaluated at every one, one sensor sample of the averaged load per 1 ms frame). The runs agree
-# to rounding for the first second (checked below; the measured thrust, sensor noise included,
-# bit for bit). The one modelled difference: the virtual rig's motors are off (open circuit)
-# until the first enable where VesRig applies 0 V, a 1e-12 m difference in the scope depth from
-# t = 0.1 s. The stiff, quantised loop (5 um encoder counts, stick-slip rollers, 10-count sensor
-# noise) eventually turns such a rounding-level difference into one encoder count (first at
-# about 1.1 s) and a few 10 mN of thrust. An ordering or start-up difference (e.g. one
-# connection not delayed: 4 cm/s * 1 ms = 40 um) exceeds the bounds.
-T_EXACT = 1.0
-pre = t_f < T_EXACT + 1e-6
-for col, lcol, tol in [("Rig.scope_depth", "scope_depth_m", 1e-9),
-                       ("Controller.thrust_force", "thrust_n", 1e-9),
-                       ("Endoscope.insertion_depth_actual", "endo_depth_m", 1e-9)]:
-    d = float(np.max(np.abs(np.asarray(res[col], dtype=float)[pre] - lock[lcol][pre])))
-    check(d <= tol, f"up to t = {T_EXACT} s {col} agrees to rounding: "
-                    f"max |diff| {d:.2g} (tol {tol:g})")
-
+# evaluated at every one, one sensor sample of the averaged load per 1 ms frame), the rig's
+# motor drivers follow the controller's `enabled` (open circuit while disabled) in both, every
+# connection is one step late in both, and the FMUs snap fmpy's accumulated communication
+# points to their grids. So they agree to rounding over the whole run, sensor noise included.
+# Any ordering, start-up or timing difference shows up at once: the hand moves the scope at
+# 4 cm/s, so one step of delay is 40 um, and the loop is quantised (5 um encoder counts).
 COMPARE = [
-    # (fmpy column, lockstep column, unit, scale for printing, max tol, rms tol)
-    ("Rig.scope_depth", "scope_depth_m", "um", 1e6, 10e-6, 1e-6),
-    ("Controller.thrust_force", "thrust_n", "N", 1.0, 0.15, 0.012),
-    ("Endoscope.insertion_depth_actual", "endo_depth_m", "um", 1e6, 10e-6, 1e-6),
+    # (fmpy column, lockstep column, unit, scale for printing, tolerance)
+    ("Rig.scope_depth", "scope_depth_m", "m", 1.0, 1e-9),
+    ("Controller.thrust_force", "thrust_n", "N", 1.0, 1e-9),
+    ("Endoscope.insertion_depth_actual", "endo_depth_m", "m", 1.0, 1e-9),
+    # The volts reach both rigs as the command frame's f32; the two records differ by that
+    # rounding (one ulp of f32 at 2 V is 2.4e-7 V).
+    ("Controller.motor_voltage[1]", "volts_linear", "V", 1.0, 5e-7),
 ]
-for col, lcol, unit, scale, tol_max, tol_rms in COMPARE:
+for col, lcol, unit, scale, TOL in COMPARE:
     a, b = np.asarray(res[col], dtype=float), lock[lcol]
     diff = np.abs(a - b)
     i = int(np.argmax(diff))
-    mx, rms = float(diff[i]), float(np.sqrt(np.mean(diff ** 2)))
+    mx = float(diff[i])
     span = float(np.max(b) - np.min(b))
-    check(mx <= tol_max and rms <= tol_rms,
+    check(mx <= TOL,
           f"{col} fmpy vs lockstep 0..{STOP} s: max |diff| {mx * scale:.3g} {unit} at t = "
-          f"{t_f[i]:.3f} s, RMS {rms * scale:.3g} {unit} (range {span * scale:.4g} {unit}; tol "
-          f"max {tol_max * scale:g}, RMS {tol_rms * scale:g} {unit})")
+          f"{t_f[i]:.3f} s (range {span * scale:.4g} {unit}; tol {TOL:g})")
 
 print()
 print(f"timings: read_ssd {t_read:.2f} s, fmpy CLI {t_cli:.2f} s, simulate_ssp {t_fmpy:.1f} s, "

@@ -45,7 +45,7 @@ def solve(path):
     # objectives are only ~1e-5..1e-3. Scale by 1/|f*| of the unconstrained minimum
     # f* = -q'P^-1 q / 2 (computed here, independently of Clarabel's answer); the duals scale
     # with the objective and are divided back below.
-    fstar = 0.5 * float(q @ np.linalg.solve(p, q))
+    fstar = 0.5 * float(q @ np.linalg.lstsq(p, q, rcond=None)[0])  # P may be only semidefinite
     alpha = 1.0 / max(abs(fstar), 1e-12)
     # Explicit Cholesky factor: 1/2 x'Px = 1/2 |L'x|^2. (cvxpy's quad_form + psd_wrap goes
     # through an eigen-decomposition and loses ~2 digits of the duals on these programs.)

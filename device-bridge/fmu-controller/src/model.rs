@@ -13,8 +13,9 @@ use ves_fmi_export::{
 
 use crate::vars::{self, fault, mode, vr};
 
-/// Relative tolerance for "a servo cycle falls on the communication point".
-pub const GRID_EPS: f64 = 1e-9;
+/// Relative tolerance for "a servo cycle falls on the communication point" (that of the plant,
+/// see [`ves_device_bridge::plant::GRID_EPS`]).
+pub use ves_device_bridge::plant::GRID_EPS;
 
 /// The `fault` output code of a latched fault.
 pub fn fault_code(f: Option<Fault>) -> i32 {
@@ -402,7 +403,7 @@ impl FmuModel for VesControllerModel {
             "rig_config",
             value,
             self.resource_dir.as_deref(),
-            ves_rig_fmu::vars::DEFAULT_RIG_TOML,
+            ves_device_bridge::config::DEFAULT_RIG_TOML,
         )?;
         self.core.cfg = RigConfig::from_toml_str(&text)
             .map_err(|e| ModelError::error(format!("rig_config \"{value}\": {e}")))?;

@@ -32,7 +32,9 @@ pub fn archive(library: &Path) -> FmuArchive {
             ),
             (
                 "resources/rig.toml".into(),
-                ves_rig_fmu::vars::DEFAULT_RIG_TOML.as_bytes().to_vec(),
+                ves_device_bridge::config::DEFAULT_RIG_TOML
+                    .as_bytes()
+                    .to_vec(),
                 0o644,
             ),
         ],

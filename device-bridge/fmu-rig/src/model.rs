@@ -24,6 +24,8 @@ pub struct Core {
     pub cfg: RigConfig,
     pub script: HandScript,
     pub inputs: [f64; 6],
+    /// `motor_enable[1..2]`.
+    pub motor_enable: [bool; 2],
     pub start_time: f64,
     pub plant: Option<Plant>,
 }
@@ -103,6 +105,7 @@ impl FmuModel for VesRigModel {
                 cfg: RigConfig::default(),
                 script: default_script(),
                 inputs: [0.0; 6],
+                motor_enable: [true; 2],
                 start_time: 0.0,
                 plant: None,
             },
@@ -222,9 +225,31 @@ impl FmuModel for VesRigModel {
         Ok(())
     }
 
+    fn get_boolean(&mut self, r: u32) -> Result<bool, ModelError> {
+        match r {
+            r if (vr::MOTOR_ENABLE..vr::MOTOR_ENABLE + 2).contains(&r) => {
+                Ok(self.core.motor_enable[(r - vr::MOTOR_ENABLE) as usize])
+            }
+            _ => Err(ModelError::error(format!("no Boolean variable {r}"))),
+        }
+    }
+
+    fn set_boolean(&mut self, r: u32, value: bool) -> Result<(), ModelError> {
+        match r {
+            r if (vr::MOTOR_ENABLE..vr::MOTOR_ENABLE + 2).contains(&r) => {
+                self.core.motor_enable[(r - vr::MOTOR_ENABLE) as usize] = value;
+                Ok(())
+            }
+            _ => Err(ModelError::error(format!("Boolean {r} is not settable"))),
+        }
+    }
+
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepResult, ModelError> {
         let u = self.core.inputs;
-        self.ensure_plant()?.do_step(t, h, &u);
+        let enable = self.core.motor_enable;
+        let plant = self.ensure_plant()?;
+        plant.rig.set_motor_enabled(enable);
+        plant.do_step(t, h, &u);
         Ok(StepResult::Ok)
     }
 

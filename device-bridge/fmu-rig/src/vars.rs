@@ -12,6 +12,7 @@
 //! | Integer | 10–11  | outputs `encoder_counts[1..2]`                                         |
 //! | Integer | 20–25  | outputs `force_raw[1..6]`                                              |
 //! | Integer | 30     | output `slipping_rollers`                                              |
+//! | Boolean | 0, 1   | inputs `motor_enable[1..2]`                                            |
 //! | String  | 0, 1   | parameters `hand_script`, `rig_config`                                 |
 
 use std::sync::OnceLock;
@@ -26,9 +27,9 @@ use ves_modeldescription::{
 pub const MODEL_IDENTIFIER: &str = "VesRig";
 
 /// The embedded default rig configuration (`device-bridge/rig.toml`), `rig_config = ""`.
-pub const DEFAULT_RIG_TOML: &str = include_str!("../../rig.toml");
+pub use ves_device_bridge::config::DEFAULT_RIG_TOML;
 /// The embedded default hand script (`device-bridge/hand.toml`), `hand_script = ""`.
-pub const DEFAULT_HAND_TOML: &str = include_str!("../../hand.toml");
+pub use ves_device_bridge::script::DEFAULT_HAND_TOML;
 
 /// Default experiment: the 6 s of the default hand script at the 1 kHz servo rate.
 pub const DEFAULT_START: f64 = 0.0;
@@ -85,6 +86,9 @@ pub mod vr {
     /// `force_raw[1..6]` = 20..25.
     pub const FORCE_RAW: u32 = 20;
     pub const SLIPPING_ROLLERS: u32 = 30;
+    // ---- Boolean inputs ----
+    /// `motor_enable[1..2]` = 0, 1.
+    pub const MOTOR_ENABLE: u32 = 0;
     // ---- String ----
     pub const HAND_SCRIPT: u32 = 0;
     pub const RIG_CONFIG: u32 = 1;
@@ -191,6 +195,19 @@ fn build_table() -> Vec<VarSpec> {
         real(Some(0.0), "N.m", None, None),
         "Torque of the hand on the scope about its axis (hand_mode = 2); held",
     ));
+    for (k, unit) in ["linear", "rotary"].iter().enumerate() {
+        t.push(spec(
+            &format!("motor_enable[{}]", k + 1),
+            vr::MOTOR_ENABLE + k as u32,
+            C::Input,
+            V::Discrete,
+            VarType::Boolean { start: Some(true) },
+            &format!(
+                "Motor driver of the {unit} unit enabled; false = open circuit (no current, \
+                 motor_voltage ignored), as the rig firmware leaves a disabled motor"
+            ),
+        ));
+    }
     t.push(spec(
         "internal_step",
         vr::INTERNAL_STEP,

@@ -244,6 +244,33 @@ fn steady_voltage_gives_the_dc_motor_speed() {
     assert_eq!(int(&mut inst, vr::SLIPPING_ROLLERS), 0);
 }
 
+/// `motor_enable[1] = false` leaves the linear motor open-circuit: 3 V drive no current and
+/// the motor stays still; enabled again, it runs up as above.
+#[test]
+fn a_disabled_motor_driver_is_open_circuit() {
+    let mut inst = cs("motor-enable");
+    init(&mut inst, vars::hand_mode::FORCE);
+    inst.set_real(&[vr::MOTOR_VOLTAGE], &[3.0]).unwrap();
+    inst.set_boolean(&[vr::MOTOR_ENABLE], &[0]).unwrap();
+    let mut n = 0usize;
+    for _ in 0..500 {
+        inst.do_step(n as f64 * H, H, true).unwrap();
+        n += 1;
+    }
+    assert_eq!(real(&mut inst, vr::MOTOR_CURRENT), 0.0);
+    assert!(real(&mut inst, vr::MOTOR_SPEED).abs() < 1e-9);
+    assert!(real(&mut inst, vr::SCOPE_DEPTH).abs() < 1e-9);
+    let mut b = [1];
+    inst.get_boolean(&[vr::MOTOR_ENABLE], &mut b).unwrap();
+    assert_eq!(b[0], 0);
+    inst.set_boolean(&[vr::MOTOR_ENABLE], &[1]).unwrap();
+    for _ in 0..500 {
+        inst.do_step(n as f64 * H, H, true).unwrap();
+        n += 1;
+    }
+    assert!(real(&mut inst, vr::MOTOR_SPEED) > 50.0);
+}
+
 /// Default parameters: the embedded hand script pushes the scope to 12 cm by 3.5 s and
 /// twists it by 0.2·sin(2π·0.2·t); with the motors at 0 V the scope follows within the grip
 /// lag. Irregular communication steps land exactly (shortened last internal step) and stay

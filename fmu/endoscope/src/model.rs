@@ -148,8 +148,11 @@ fn from_drive(d: &DriveInputs) -> [f64; 6] {
     ]
 }
 
-/// Relative tolerance for "this internal step lands on the communication point".
-const GRID_EPS: f64 = 1e-9;
+/// Relative tolerance (× the internal step) for "this internal step lands on the communication
+/// point": importers' communication points are accumulated in floating point and drift off the
+/// grid by ~1e-13 s per simulated second; 1e-6 of a step absorbs that (a tiny remainder step
+/// would be an ill-conditioned solve) and is far below any time constant of the model.
+const GRID_EPS: f64 = 1e-6;
 
 /// Which kind of unknown a Real value reference is, for get and directional derivatives.
 enum Unknown {

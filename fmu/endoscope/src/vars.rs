@@ -118,9 +118,8 @@ pub mod vr {
 /// linear over a few micrometres (a larger push starts the contacts slipping and the secant
 /// stiffness drops — in the motion-driven example at 7 s the central difference falls from
 /// 26.7 kN/m at δ ≤ 1 µm to 25.6 kN/m at 10 µm and 20.4 kN/m at 1 mm), while the contact
-/// solver resolves forces to ~1e-6 relative (its result depends at that level on the
-/// solver's history, see `model::Endoscope::rebuild_sim`), which at 1 µm is ~0.1% of the
-/// difference.
+/// solver resolves forces to ~1e-6 relative (Clarabel's duality gap of 1e-12 on objectives
+/// of 1e-5…1e-3), which at 1 µm is ~0.1% of the difference.
 pub const FD_DELTA: [f64; 6] = [1e-6, 1e-5, 1e-4, 1e-6, 1e-5, 1e-5];
 
 /// The embedded default scenario (parsed once).

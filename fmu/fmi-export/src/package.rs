@@ -114,7 +114,13 @@ pub fn write_zip(entries: &[Entry], out: &Path) -> Result<(), PackageError> {
         std::fs::create_dir_all(dir)
             .map_err(|e| perr(format!("cannot create {}: {e}", dir.display())))?;
     }
-    let tmp = out.with_extension("fmu.tmp");
+    // A temporary name of this process next to the output, renamed into place when complete:
+    // readers never see a partial archive, and concurrent writers do not share a file.
+    let tmp = {
+        let mut name = out.file_name().unwrap_or_default().to_os_string();
+        name.push(format!(".{}.tmp", std::process::id()));
+        out.with_file_name(name)
+    };
     let file = std::fs::File::create(&tmp)
         .map_err(|e| perr(format!("cannot create {}: {e}", tmp.display())))?;
     let mut zip = ZipWriter::new(std::io::BufWriter::new(file));
