@@ -181,6 +181,23 @@ impl VarType {
         }
     }
 
+    /// A Real with a unit (`""` = none) and optional bounds, no nominal, not a derivative.
+    pub fn real(start: Option<f64>, unit: &str, min: Option<f64>, max: Option<f64>) -> VarType {
+        VarType::Real {
+            start,
+            unit: (!unit.is_empty()).then(|| unit.to_owned()),
+            min,
+            max,
+            nominal: None,
+            derivative_of: None,
+        }
+    }
+
+    /// An Integer with optional start and bounds.
+    pub fn integer(start: Option<i32>, min: Option<i32>, max: Option<i32>) -> VarType {
+        VarType::Integer { start, min, max }
+    }
+
     /// Whether a start value is given.
     pub fn has_start(&self) -> bool {
         match self {
@@ -193,6 +210,29 @@ impl VarType {
 }
 
 impl VarSpec {
+    /// A row of a co-simulation FMU without direct feedthrough: outputs at a communication
+    /// point depend on the inputs only through the state (the inputs act over the next step),
+    /// so an output gets `dependencies=""`; other causalities none. `initial` is the default.
+    pub fn without_feedthrough(
+        name: &str,
+        value_reference: u32,
+        causality: Causality,
+        variability: Variability,
+        ty: VarType,
+        description: &str,
+    ) -> VarSpec {
+        VarSpec {
+            name: name.into(),
+            value_reference,
+            causality,
+            variability,
+            initial: None,
+            ty,
+            description: description.into(),
+            dependencies: (causality == Causality::Output).then(Vec::new),
+        }
+    }
+
     /// The effective `initial` value: the explicit one, or the FMI 2.0 default for this
     /// causality/variability combination (`None` where `initial` is not allowed at all:
     /// inputs and the independent variable). Assumes a legal combination.

@@ -113,43 +113,6 @@ pub fn table() -> &'static [VarSpec] {
     T.get_or_init(build_table)
 }
 
-fn spec(
-    name: &str,
-    vr: u32,
-    causality: Causality,
-    variability: Variability,
-    ty: VarType,
-    description: &str,
-) -> VarSpec {
-    VarSpec {
-        name: name.into(),
-        value_reference: vr,
-        causality,
-        variability,
-        initial: None,
-        ty,
-        description: description.into(),
-        // No direct feedthrough: a servo cycle at t uses the inputs at t and its outputs
-        // appear at the next communication point.
-        dependencies: (causality == Causality::Output).then(Vec::new),
-    }
-}
-
-fn real(start: Option<f64>, unit: &str, min: Option<f64>, max: Option<f64>) -> VarType {
-    VarType::Real {
-        start,
-        unit: (!unit.is_empty()).then(|| unit.to_owned()),
-        min,
-        max,
-        nominal: None,
-        derivative_of: None,
-    }
-}
-
-fn integer(start: Option<i32>, min: Option<i32>, max: Option<i32>) -> VarType {
-    VarType::Integer { start, min, max }
-}
-
 fn build_table() -> Vec<VarSpec> {
     use Causality as C;
     use Variability as V;
@@ -191,23 +154,23 @@ fn build_table() -> Vec<VarSpec> {
         ),
     ];
     for (n, r, u, d) in rin {
-        t.push(spec(
+        t.push(VarSpec::without_feedthrough(
             n,
             r,
             C::Input,
             V::Continuous,
-            real(Some(0.0), u, None, None),
+            VarType::real(Some(0.0), u, None, None),
             d,
         ));
     }
     let enc = ["insertion", "roll"];
     for (i, e) in enc.iter().enumerate() {
-        t.push(spec(
+        t.push(VarSpec::without_feedthrough(
             &format!("encoder_counts[{}]", i + 1),
             vr::ENCODER_COUNTS + i as u32,
             C::Input,
             V::Discrete,
-            integer(Some(0), None, None),
+            VarType::integer(Some(0), None, None),
             &format!(
                 "Rig {e} encoder counts (the rig's encoder_counts[{}])",
                 i + 1
@@ -216,31 +179,31 @@ fn build_table() -> Vec<VarSpec> {
     }
     let ch = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"];
     for (i, c) in ch.iter().enumerate() {
-        t.push(spec(
+        t.push(VarSpec::without_feedthrough(
             &format!("force_raw[{}]", i + 1),
             vr::FORCE_RAW + i as u32,
             C::Input,
             V::Discrete,
-            integer(Some(0), None, None),
+            VarType::integer(Some(0), None, None),
             &format!(
                 "Raw force-sensor channel {c} (the rig's force_raw[{}])",
                 i + 1
             ),
         ));
     }
-    t.push(spec(
+    t.push(VarSpec::without_feedthrough(
         "mode",
         vr::MODE,
         C::Parameter,
         V::Fixed,
-        integer(Some(mode::MODEL), Some(1), Some(4)),
+        VarType::integer(Some(mode::MODEL), Some(1), Some(4)),
         "Servo mode: 1 = free (render zero force), 2 = elastic (virtual spring of \
          elastic_stiffness beyond elastic_contact_depth), 3 = impedance (render the \
          motion-driven endoscope's model_force), 4 = model (paper 4.1: measured load -> the \
          force-driven endoscope -> its pose model_depth/model_roll is the theoretical position \
          -> PID -> volts; default)",
     ));
-    t.push(spec(
+    t.push(VarSpec::without_feedthrough(
         "rig_config",
         vr::RIG_CONFIG,
         C::Parameter,
@@ -252,37 +215,37 @@ fn build_table() -> Vec<VarSpec> {
          the embedded default (resources/rig.toml), else a file name in the FMU's resources/ \
          or an absolute path. Use the same file as VesRig",
     ));
-    t.push(spec(
+    t.push(VarSpec::without_feedthrough(
         "elastic_stiffness",
         vr::ELASTIC_STIFFNESS,
         C::Parameter,
         V::Fixed,
-        real(Some(DEFAULT_ELASTIC_STIFFNESS), "N/m", Some(0.0), None),
+        VarType::real(Some(DEFAULT_ELASTIC_STIFFNESS), "N/m", Some(0.0), None),
         "Elastic mode: virtual spring stiffness",
     ));
-    t.push(spec(
+    t.push(VarSpec::without_feedthrough(
         "elastic_contact_depth",
         vr::ELASTIC_CONTACT_DEPTH,
         C::Parameter,
         V::Fixed,
-        real(Some(DEFAULT_ELASTIC_CONTACT_DEPTH), "m", None, None),
+        VarType::real(Some(DEFAULT_ELASTIC_CONTACT_DEPTH), "m", None, None),
         "Elastic mode: depth (from the start-up zero) at which the virtual contact begins",
     ));
-    t.push(spec(
+    t.push(VarSpec::without_feedthrough(
         "servo_period",
         vr::SERVO_PERIOD,
         C::Parameter,
         V::Fixed,
-        real(Some(default_servo_period()), "s", Some(1e-5), Some(0.1)),
+        VarType::real(Some(default_servo_period()), "s", Some(1e-5), Some(0.1)),
         "Servo period: one controller cycle at every t_start + k*servo_period inside a \
          communication step (inputs held); not set = 1 / servo.rate_hz of rig_config",
     ));
-    t.push(spec(
+    t.push(VarSpec::without_feedthrough(
         "depth_offset",
         vr::DEPTH_OFFSET,
         C::Parameter,
         V::Fixed,
-        real(Some(0.0), "m", None, None),
+        VarType::real(Some(0.0), "m", None, None),
         "Added to the insertion_depth output (e.g. the endoscope scenario's initial_depth, \
          when insertion_depth drives a motion-driven endoscope)",
     ));
@@ -352,12 +315,12 @@ fn build_table() -> Vec<VarSpec> {
         ),
     ];
     for (n, r, u, d) in outs {
-        t.push(spec(
+        t.push(VarSpec::without_feedthrough(
             n,
             r,
             C::Output,
             V::Continuous,
-            real(None, u, None, None),
+            VarType::real(None, u, None, None),
             d,
         ));
     }
@@ -365,18 +328,18 @@ fn build_table() -> Vec<VarSpec> {
         .iter()
         .map(|(c, m)| format!("{c} = {m}"))
         .collect();
-    t.push(spec(
+    t.push(VarSpec::without_feedthrough(
         "fault",
         vr::FAULT,
         C::Output,
         V::Discrete,
-        integer(None, None, None),
+        VarType::integer(None, None, None),
         &format!(
             "Latched safety fault (the motors are ramped off): {}",
             codes.join(", ")
         ),
     ));
-    t.push(spec(
+    t.push(VarSpec::without_feedthrough(
         "enabled",
         vr::ENABLED,
         C::Output,

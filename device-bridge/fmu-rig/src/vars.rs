@@ -100,44 +100,6 @@ pub fn table() -> &'static [VarSpec] {
     T.get_or_init(build_table)
 }
 
-fn spec(
-    name: &str,
-    vr: u32,
-    causality: Causality,
-    variability: Variability,
-    ty: VarType,
-    description: &str,
-) -> VarSpec {
-    let output = causality == Causality::Output;
-    VarSpec {
-        name: name.into(),
-        value_reference: vr,
-        causality,
-        variability,
-        initial: None,
-        ty,
-        description: description.into(),
-        // Co-simulation without direct feedthrough: outputs at a communication point depend
-        // on the inputs only through the state (the inputs are held over the next step).
-        dependencies: output.then(Vec::new),
-    }
-}
-
-fn real(start: Option<f64>, unit: &str, min: Option<f64>, max: Option<f64>) -> VarType {
-    VarType::Real {
-        start,
-        unit: (!unit.is_empty()).then(|| unit.to_owned()),
-        min,
-        max,
-        nominal: None,
-        derivative_of: None,
-    }
-}
-
-fn integer(start: Option<i32>, min: Option<i32>, max: Option<i32>) -> VarType {
-    VarType::Integer { start, min, max }
-}
-
 fn build_table() -> Vec<VarSpec> {
     use Causality as C;
     use Variability as V;
@@ -149,12 +111,12 @@ fn build_table() -> Vec<VarSpec> {
     let unit_name = ["linear (insertion) unit", "rotary (roll) unit"];
     let mut t = Vec::new();
     for i in 0..2 {
-        t.push(spec(
+        t.push(VarSpec::without_feedthrough(
             &format!("motor_voltage[{}]", i + 1),
             vr::MOTOR_VOLTAGE + i as u32,
             C::Input,
             V::Continuous,
-            real(Some(0.0), "V", None, None),
+            VarType::real(Some(0.0), "V", None, None),
             &format!(
                 "Terminal voltage of the {} motor, held over the communication step and \
                  clamped to the supply (default +-{} V)",
@@ -162,41 +124,41 @@ fn build_table() -> Vec<VarSpec> {
             ),
         ));
     }
-    t.push(spec(
+    t.push(VarSpec::without_feedthrough(
         "hand_position[1]",
         vr::HAND_POSITION,
         C::Input,
         V::Continuous,
-        real(Some(0.0), "m", None, None),
+        VarType::real(Some(0.0), "m", None, None),
         "Hand insertion position (hand_mode = 1): pulls the scope through the hand coupling \
          ([hand] of the rig config); held over the communication step",
     ));
-    t.push(spec(
+    t.push(VarSpec::without_feedthrough(
         "hand_position[2]",
         vr::HAND_POSITION + 1,
         C::Input,
         V::Continuous,
-        real(Some(0.0), "rad", None, None),
+        VarType::real(Some(0.0), "rad", None, None),
         "Hand roll angle (hand_mode = 1)",
     ));
-    t.push(spec(
+    t.push(VarSpec::without_feedthrough(
         "hand_force[1]",
         vr::HAND_FORCE,
         C::Input,
         V::Continuous,
-        real(Some(0.0), "N", None, None),
+        VarType::real(Some(0.0), "N", None, None),
         "Axial force of the hand on the scope, positive pushing in (hand_mode = 2); held",
     ));
-    t.push(spec(
+    t.push(VarSpec::without_feedthrough(
         "hand_force[2]",
         vr::HAND_FORCE + 1,
         C::Input,
         V::Continuous,
-        real(Some(0.0), "N.m", None, None),
+        VarType::real(Some(0.0), "N.m", None, None),
         "Torque of the hand on the scope about its axis (hand_mode = 2); held",
     ));
     for (k, unit) in ["linear", "rotary"].iter().enumerate() {
-        t.push(spec(
+        t.push(VarSpec::without_feedthrough(
             &format!("motor_enable[{}]", k + 1),
             vr::MOTOR_ENABLE + k as u32,
             C::Input,
@@ -208,27 +170,27 @@ fn build_table() -> Vec<VarSpec> {
             ),
         ));
     }
-    t.push(spec(
+    t.push(VarSpec::without_feedthrough(
         "internal_step",
         vr::INTERNAL_STEP,
         C::Parameter,
         V::Fixed,
-        real(Some(default_internal_step()), "s", Some(1e-6), Some(0.01)),
+        VarType::real(Some(default_internal_step()), "s", Some(1e-6), Some(0.01)),
         "Internal step of the rig plant: a communication step is split into steps of this \
          size on the grid start + k*internal_step (the last one shortened to land on the \
          communication point); the mechanism sub-steps further if it exceeds plant.max_step_s",
     ));
-    t.push(spec(
+    t.push(VarSpec::without_feedthrough(
         "hand_mode",
         vr::HAND_MODE,
         C::Parameter,
         V::Fixed,
-        integer(Some(hand_mode::SCRIPT), Some(0), Some(2)),
+        VarType::integer(Some(hand_mode::SCRIPT), Some(0), Some(2)),
         "What the trainee's hand does: 0 = scripted from hand_script (position or force \
          profile over simulation time), 1 = pose from the hand_position inputs, 2 = wrench \
          from the hand_force inputs",
     ));
-    t.push(spec(
+    t.push(VarSpec::without_feedthrough(
         "hand_script",
         vr::HAND_SCRIPT,
         C::Parameter,
@@ -240,7 +202,7 @@ fn build_table() -> Vec<VarSpec> {
          hold 0.5 s, push in to 12 cm, slow twist), else a file name in the FMU's resources/ \
          or an absolute path",
     ));
-    t.push(spec(
+    t.push(VarSpec::without_feedthrough(
         "rig_config",
         vr::RIG_CONFIG,
         C::Parameter,
@@ -298,12 +260,12 @@ fn build_table() -> Vec<VarSpec> {
         ),
     ];
     for (name, r, unit, d) in outs {
-        t.push(spec(
+        t.push(VarSpec::without_feedthrough(
             name,
             r,
             C::Output,
             V::Continuous,
-            real(None, unit, None, None),
+            VarType::real(None, unit, None, None),
             d,
         ));
     }
@@ -324,12 +286,12 @@ fn build_table() -> Vec<VarSpec> {
     ];
     for (name, base, unit, what) in per_motor {
         for (i, u) in unit_name.iter().enumerate() {
-            t.push(spec(
+            t.push(VarSpec::without_feedthrough(
                 &format!("{name}[{}]", i + 1),
                 base + i as u32,
                 C::Output,
                 V::Continuous,
-                real(None, unit, None, None),
+                VarType::real(None, unit, None, None),
                 &format!("{what} {u} motor"),
             ));
         }
@@ -339,23 +301,23 @@ fn build_table() -> Vec<VarSpec> {
         "Roll encoder counts (floor of roll / resolution)",
     ];
     for (i, d) in enc.iter().enumerate() {
-        t.push(spec(
+        t.push(VarSpec::without_feedthrough(
             &format!("encoder_counts[{}]", i + 1),
             vr::ENCODER_COUNTS + i as u32,
             C::Output,
             V::Discrete,
-            integer(None, None, None),
+            VarType::integer(None, None, None),
             d,
         ));
     }
     let ch = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"];
     for (i, c) in ch.iter().enumerate() {
-        t.push(spec(
+        t.push(VarSpec::without_feedthrough(
             &format!("force_raw[{}]", i + 1),
             vr::FORCE_RAW + i as u32,
             C::Output,
             V::Discrete,
-            integer(None, None, None),
+            VarType::integer(None, None, None),
             &format!(
                 "Raw six-axis force-sensor channel {c} (counts, untared: calibration, offset and \
                  noise of [force_sensor]), one sample of the load averaged over the \
@@ -363,12 +325,12 @@ fn build_table() -> Vec<VarSpec> {
             ),
         ));
     }
-    t.push(spec(
+    t.push(VarSpec::without_feedthrough(
         "slipping_rollers",
         vr::SLIPPING_ROLLERS,
         C::Output,
         V::Discrete,
-        integer(None, None, None),
+        VarType::integer(None, None, None),
         "Number of rollers slipping (kinetic friction) at the communication point, 0..4",
     ));
     t
