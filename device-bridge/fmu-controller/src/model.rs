@@ -439,15 +439,4 @@ impl FmuModel for VesControllerModel {
         self.core = s.clone();
         Ok(())
     }
-
-    fn serialize_state(_s: &Core) -> Vec<u8> {
-        Vec::new()
-    }
-
-    fn deserialize_state(_bytes: &[u8]) -> Result<Core, ModelError> {
-        Err(ModelError::error(
-            "VesController does not serialize FMU states (canSerializeFMUstate = false); use \
-             fmi2GetFMUstate/fmi2SetFMUstate",
-        ))
-    }
 }

@@ -311,10 +311,19 @@ pub trait FmuModel: Sized + Send + 'static {
     fn get_state(&self) -> Self::State;
     fn set_state(&mut self, state: &Self::State) -> Result<(), ModelError>;
     /// Bytes for `fmi2SerializeFMUstate`; use [`crate::state::encode`] for a versioned header.
-    fn serialize_state(state: &Self::State) -> Vec<u8>;
+    /// The default, for FMUs declaring `canSerializeFMUstate = false`, writes no model bytes.
+    fn serialize_state(_state: &Self::State) -> Vec<u8> {
+        Vec::new()
+    }
     /// Inverse of [`FmuModel::serialize_state`]; reject foreign or old formats with a clear error
-    /// ([`crate::state::decode`] does the header part).
-    fn deserialize_state(bytes: &[u8]) -> Result<Self::State, ModelError>;
+    /// ([`crate::state::decode`] does the header part). The default refuses: the FMU does not
+    /// serialize its state.
+    fn deserialize_state(_bytes: &[u8]) -> Result<Self::State, ModelError> {
+        Err(ModelError::error(
+            "this FMU does not serialize FMU states (canSerializeFMUstate = false); use \
+             fmi2GetFMUstate/fmi2SetFMUstate",
+        ))
+    }
 
     /// `fmi2GetDirectionalDerivative`: `dv_unknown[i] = sum_j d unknown_i / d known_j * dv_known[j]`.
     /// All references are Real value references present in the table (checked by the layer).
