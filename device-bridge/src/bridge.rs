@@ -494,7 +494,9 @@ pub fn run_bridge_physics(
             }
             // Sleep-poll until SPIN_WINDOW before the deadline, then poll without sleeping:
             // a sleeping thread wakes up late by the timer slack and the scheduler's latency
-            // (tens to hundreds of µs on a loaded machine), a spinning one does not.
+            // (tens to hundreds of µs on a loaded machine), a spinning one does not. While
+            // spinning it yields, so that threads of the same real-time priority (a virtual rig
+            // in the same process, other loops) still get the CPU.
             let slice = (deadline - now).saturating_sub(SPIN_WINDOW);
             if let Some(n) = transport.recv_into(&mut buf, slice)? {
                 if let Ok(Frame::Status(st)) = rx.accept(&buf[..n]) {
@@ -503,6 +505,8 @@ pub fn run_bridge_physics(
                     last_frame_s = t;
                     frames += 1;
                 }
+            } else if slice.is_zero() {
+                thread::yield_now();
             }
         }
         let cycle_start = Instant::now();
