@@ -254,6 +254,13 @@ impl Endoscope {
                      use co-simulation",
                 ));
             }
+            if self.kind == FmuKind::ModelExchange && sc.colon.body.is_some() {
+                return Err(ModelError::error(
+                    "model exchange with a deformable colon ([colon.body]) is not supported: \
+                     the colon's node positions are states this FMU's variable table does not \
+                     declare; use co-simulation",
+                ));
+            }
             let mut sim =
                 Simulation::new(&sc).map_err(|e| ModelError::error(format!("scenario: {e}")))?;
             sim.set_time(self.start_time);

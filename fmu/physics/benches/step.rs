@@ -3,6 +3,10 @@
 //! (a) the paper's 5-joint model (the embedded default scenario, mid-run, in contact);
 //! (b) a scope of 20 / 60 / 120 segments inserted 0.8 m into a tight (7 mm lumen radius),
 //!     curved colon: 15 / 33 / 58 active contacts after warm-up.
+//! (c) the 60-segment scope of (b) in the same colon shape made deformable (60 beam elements,
+//!     anchored over its first 10 cm, on soft mesenteric tethers), against the rigid colon, in
+//!     the same run: held insertion (steady contacts) and a 3 cm/s insertion (the contacts'
+//!     colon windows move: the program's pattern is rebuilt, counted as relayouts).
 //!
 //! Besides criterion's statistics, the bench prints a summary (median step time per
 //! configuration, ratio to 20 segments, active contacts) and the number of heap
@@ -13,7 +17,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use ves_physics::scenario::{CentrelineSpec, RadiusSpec};
+use ves_physics::scenario::{AnchorSpec, CentrelineSpec, ColonBodySpec, RadiusSpec, TetherSpec};
 use ves_physics::{DriveInputs, DriveMode, Scenario, Schedule, Simulation};
 
 struct Counting;
@@ -69,6 +73,64 @@ fn curved(segments: usize) -> Scenario {
     sc
 }
 
+/// The curved colon of [`curved`] made deformable: `elements` beam elements (EI and EA of
+/// the second source document's colon), anchored over 0–0.1 m, tethered beyond (200 N/m²,
+/// 1 N·s/m²), drag 0.5 N·s/m².
+fn deformable(segments: usize, elements: usize) -> Scenario {
+    let mut sc = curved(segments);
+    sc.colon.body = Some(ColonBodySpec {
+        elements,
+        axial_stiffness: 500.0,
+        bending_stiffness: 0.0025,
+        mass_per_length: 0.0,
+        drag: 0.5,
+        axial_damping: 0.0,
+        bending_damping: 0.0,
+        anchors: vec![AnchorSpec {
+            node: None,
+            s_from: Some(0.0),
+            s_to: Some(0.1),
+        }],
+        tethers: vec![TetherSpec {
+            node: None,
+            s_from: Some(0.1),
+            s_to: Some(10.0),
+            stiffness: None,
+            damping: None,
+            stiffness_per_length: Some(200.0),
+            damping_per_length: Some(1.0),
+        }],
+    });
+    sc
+}
+
+/// Median step time and relayouts of `steps` scripted steps of an insertion at `rate` [m/s]
+/// from the warmed state.
+fn moving_median(sc: &Scenario, rate: f64, steps: usize) -> (f64, u64, usize) {
+    let mut sc = sc.clone();
+    sc.drive.insertion = Schedule::Ramp {
+        start: 0.8,
+        rate,
+        t0: 0.6,
+        end: None,
+    };
+    let (mut sim, _) = warmed(&sc, 300);
+    let r0 = sim.stats().relayouts;
+    let mut t: Vec<f64> = (0..steps)
+        .map(|_| {
+            let s = Instant::now();
+            sim.step_scripted(sc.internal_step).expect("bench step");
+            s.elapsed().as_secs_f64()
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    (
+        t[steps / 2],
+        sim.stats().relayouts - r0,
+        sim.outputs().contact_count,
+    )
+}
+
 /// Builds, warms up (so the contacts are established) and returns the simulation and the
 /// held inputs.
 fn warmed(sc: &Scenario, warm: usize) -> (Simulation, DriveInputs) {
@@ -118,6 +180,15 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
+    // (c) the deformable colon of the same shape.
+    let sc_c = deformable(60, 60);
+    let (mut sim_c, inp_c) = warmed(&sc_c, 300);
+    let h_c = sc_c.internal_step;
+    group.bench_function("60_segments_deformable_colon_60_elements", |b| {
+        b.iter(|| {
+            sim_c.step(h_c, &inp_c).expect("step");
+        })
+    });
     group.finish();
 
     // Summary measured in one run, plus allocations after warm-up.
@@ -151,6 +222,26 @@ fn bench(c: &mut Criterion) {
             COUNT.load(Ordering::SeqCst)
         );
     }
+    let rigid60 = median_step_time(&mut sims[1].2, &sims[1].3.clone(), sims[1].1, 300);
+    let soft60 = median_step_time(&mut sim_c, &inp_c, h_c, 300);
+    println!(
+        "  60 segments, deformable colon (60 elements), held: {:8.1} us/step, ratio to rigid \
+         {:5.2} ({:.1} us), {} active contacts, {:.1} IPM iterations",
+        soft60 * 1e6,
+        soft60 / rigid60,
+        rigid60 * 1e6,
+        sim_c.outputs().contact_count,
+        sim_c.outputs().solver_iterations
+    );
+    let (rm, _, rc) = moving_median(&curved(60), 0.03, 300);
+    let (dm, relayouts, dc) = moving_median(&sc_c, 0.03, 300);
+    println!(
+        "  60 segments, inserting at 3 cm/s, 300 steps: rigid {:8.1} us/step ({rc} contacts), \
+         deformable {:8.1} us/step ({dc} contacts), ratio {:5.2}, {relayouts} relayouts",
+        rm * 1e6,
+        dm * 1e6,
+        dm / rm
+    );
 }
 
 trait DefaultInputs {

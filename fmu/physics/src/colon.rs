@@ -29,6 +29,9 @@ pub struct Projection {
     pub foot: V3,
     /// Unit centreline tangent at the foot point.
     pub tangent: V3,
+    /// Parameter of the foot point on the polyline segment (0 at its start, 1 at its end;
+    /// beyond [0, 1] only on the guide's and the last segment's extensions).
+    pub param: f64,
 }
 
 /// The tube: guide (s < 0) + colon (0 ≤ s ≤ s_end).
@@ -40,6 +43,8 @@ pub struct Tube {
     guide_radius: f64,
     funnel_length: f64,
     cap: bool,
+    /// The colon's vertices move (deformable colon): `s` holds their material arc lengths.
+    moving: bool,
     /// Insertion axis (unit initial tangent of the centreline).
     pub axis: V3,
 }
@@ -210,8 +215,42 @@ impl Tube {
             guide_radius: scope_radius + spec.guide_clearance,
             funnel_length: spec.funnel_length,
             cap: spec.cap,
+            moving: false,
             axis,
         }
+    }
+
+    /// The same tube with its colon centreline through the nodes `nodes` (the first at the
+    /// anus), whose vertices may then move ([`Self::move_colon_nodes`]) while keeping their
+    /// arc lengths as material coordinates (the lumen radius moves with the material).
+    #[must_use]
+    pub fn with_colon_nodes(&self, nodes: &[V3]) -> Tube {
+        let mut pts = Vec::with_capacity(nodes.len() + 1);
+        pts.push(self.pts[0]);
+        pts.extend_from_slice(nodes);
+        let mut s = Vec::with_capacity(pts.len());
+        s.push(self.s[0]);
+        s.push(0.0);
+        for k in 2..pts.len() {
+            s.push(s[k - 1] + (pts[k] - pts[k - 1]).norm());
+        }
+        Tube {
+            pts,
+            s,
+            radius: self.radius.clone(),
+            guide_radius: self.guide_radius,
+            funnel_length: self.funnel_length,
+            cap: self.cap,
+            moving: true,
+            axis: self.axis,
+        }
+    }
+
+    /// Moves the colon's vertices (built by [`Self::with_colon_nodes`]) to `nodes`; the guide
+    /// stays where it is.
+    pub fn move_colon_nodes(&mut self, nodes: &[V3]) {
+        debug_assert!(self.moving && nodes.len() + 1 == self.pts.len());
+        self.pts[1..].copy_from_slice(nodes);
     }
 
     /// Arc length of the far end (the cecum) [m].
@@ -329,6 +368,9 @@ impl Tube {
         let a = self.pts[k];
         let b = self.pts[k + 1];
         let len = self.s[k + 1] - self.s[k];
+        if self.moving {
+            return (a + (b - a) * ((s - self.s[k]) / len), (b - a).normalize());
+        }
         let t = (b - a) / len;
         (a + t * (s - self.s[k]), t)
     }
@@ -409,11 +451,15 @@ impl Tube {
         let a = self.pts[k];
         let d = self.pts[k + 1] - a;
         let len = self.s[k + 1] - self.s[k];
+        // A moving centreline keeps the material arc lengths of its vertices: its segments'
+        // lengths are not their arc-length spans.
+        let tangent = if self.moving { d.normalize() } else { d / len };
         Projection {
             segment: k,
             s: self.s[k] + w * len,
             foot: a + d * w,
-            tangent: d / len,
+            tangent,
+            param: w,
         }
     }
 
@@ -444,6 +490,7 @@ mod tests {
             guide_clearance: 5e-4,
             funnel_length: 0.02,
             sample_spacing: 1e-3,
+            body: None,
         }
     }
 

@@ -103,6 +103,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod colon;
+pub mod colon_body;
 pub mod conic;
 pub mod contact;
 pub mod drive;

@@ -117,6 +117,26 @@ pub struct StepOutputs {
     /// start.
     #[serde(default)]
     pub energy_gain_steps: u64,
+    /// Deformable colon: node positions [m] (empty for a rigid colon).
+    #[serde(default)]
+    pub colon_nodes: Vec<V3>,
+    /// Deformable colon: contact force on each colon node from the step's impulses [N]
+    /// (the reaction of the scope's contacts, by the lever ratios of the wall points).
+    #[serde(default)]
+    pub colon_contact_force: Vec<V3>,
+    /// Deformable colon: the force the colon's own equations (elastic, tethers, drag,
+    /// inertia, gravity, loads) need from contact at each free node, (H v + q)_c / h [N]; zero
+    /// on anchored nodes. Equal to `colon_contact_force` at a solved step: an independent
+    /// check of the momentum balance.
+    #[serde(default)]
+    pub colon_balance_force: Vec<V3>,
+    /// Deformable colon: largest displacement of a tethered node from rest (mesentery
+    /// stretch) [m].
+    #[serde(default)]
+    pub max_tether_stretch: f64,
+    /// Deformable colon: elastic energy of the colon body (axial, bending, tethers) [J].
+    #[serde(default)]
+    pub colon_elastic_energy: f64,
 }
 
 /// Outcome of the last conic solve of a step.
@@ -159,4 +179,8 @@ pub struct SolverStats {
     /// Extra solves re-posing contact normals along the end-of-step direction.
     #[serde(default)]
     pub normal_refinements: u64,
+    /// Rebuilds of the program's sparsity pattern (a deformable colon's contact windows
+    /// moved along the colon).
+    #[serde(default)]
+    pub relayouts: u64,
 }

@@ -13,6 +13,9 @@ use crate::schedule::Schedule;
 /// The embedded default scenario: the VES paper's Fig. 12 setup.
 pub const DEFAULT_SCENARIO_TOML: &str = include_str!("../scenarios/default.toml");
 
+/// Largest number of elements of a deformable colon.
+pub const MAX_COLON_ELEMENTS: usize = 4000;
+
 /// A complete simulation scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -27,6 +30,11 @@ pub struct Scenario {
     /// `quasi_static` (the paper's eq. 7: inertia dropped, viscous term kept) or `dynamic`.
     #[serde(default)]
     pub mode: ModelMode,
+    /// Planar mode: every node of the scope (but the handle, pinned laterally anyway) and of
+    /// a deformable colon moves in the x–y plane only (the second source document's SPACAR
+    /// setup); the rolls stay free.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub planar: bool,
     pub scope: ScopeSpec,
     pub colon: ColonSpec,
     pub contact: ContactSpec,
@@ -134,6 +142,78 @@ pub struct ColonSpec {
     /// Spacing of the polyline sampled from analytic centrelines [m].
     #[serde(default = "default_sample")]
     pub sample_spacing: f64,
+    /// A deformable, anchored colon: the centreline becomes a chain of beam elements that
+    /// moves under the contact forces (see [`crate::colon_body`]). Absent: a rigid tube.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub body: Option<ColonBodySpec>,
+}
+
+/// The deformable colon centreline: `elements` beam elements of equal rest length along the
+/// centreline, carrying the lumen radius of their material arc length.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ColonBodySpec {
+    /// Number of beam elements along the colon.
+    pub elements: usize,
+    /// Axial rigidity EA [N].
+    pub axial_stiffness: f64,
+    /// Flexural rigidity EI [N·m²].
+    pub bending_stiffness: f64,
+    /// Mass per unit length [kg/m] (lumped at the nodes; inertia in dynamic mode, weight
+    /// under gravity).
+    #[serde(default)]
+    pub mass_per_length: f64,
+    /// Viscous drag of the surroundings per unit length [N·s/m²] (required > 0 in
+    /// quasi-static mode, where it is the colon's only rate term besides the dampings).
+    #[serde(default)]
+    pub drag: f64,
+    /// Axial viscosity [N·s] (axial force per unit strain rate).
+    #[serde(default)]
+    pub axial_damping: f64,
+    /// Bending viscosity [N·m²·s] (moment per unit curvature rate).
+    #[serde(default)]
+    pub bending_damping: f64,
+    /// Fixed nodes (by index or arc-length range). The first node (the anus) must be fixed.
+    #[serde(default)]
+    pub anchors: Vec<AnchorSpec>,
+    /// Spring–damper tethers (mesentery) pulling nodes toward their rest positions.
+    #[serde(default)]
+    pub tethers: Vec<TetherSpec>,
+}
+
+/// Fixed colon nodes: node `node`, or every node with rest arc length in [s_from, s_to].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnchorSpec {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub node: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub s_from: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub s_to: Option<f64>,
+}
+
+/// A tether toward the rest position: on node `node` with `stiffness` [N/m] and `damping`
+/// [N·s/m], or on every node with rest arc length in [s_from, s_to] with
+/// `stiffness_per_length` [N/m²] and `damping_per_length` [N·s/m²] times the node's
+/// tributary length of colon. Tethers on the same node add up.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TetherSpec {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub node: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub s_from: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub s_to: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stiffness: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stiffness_per_length: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping_per_length: Option<f64>,
 }
 
 fn yes() -> bool {
@@ -481,6 +561,7 @@ impl Scenario {
                 guide_clearance: 5e-4,
                 funnel_length: 1e-3,
                 sample_spacing: 2e-3,
+                body: None,
             },
             contact: ContactSpec {
                 wall_stiffness: 1e4,
@@ -506,6 +587,7 @@ impl Scenario {
             gravity: [0.0, 0.0, 0.0],
             solver: SolverSpec::default(),
             output: OutputSpec::default(),
+            planar: false,
         }
     }
 
@@ -639,6 +721,9 @@ impl Scenario {
                 format!("<= contact.mu_static ({})", ct.mu_static),
             ));
         }
+        if let Some(b) = &self.colon.body {
+            self.validate_colon_body(b)?;
+        }
         let d = &self.drive;
         d.insertion.validate("drive.insertion")?;
         d.roll.validate("drive.roll")?;
@@ -688,6 +773,130 @@ impl Scenario {
                     allowed: format!("one of {OUTPUT_GROUPS:?}"),
                 });
             }
+        }
+        Ok(())
+    }
+
+    fn validate_colon_body(&self, b: &ColonBodySpec) -> Result<(), ScenarioError> {
+        const F: &str = "colon.body";
+        if !(2..=MAX_COLON_ELEMENTS).contains(&b.elements) {
+            return Err(ScenarioError::invalid(
+                format!("{F}.elements"),
+                b.elements as f64,
+                format!("an integer in 2..={MAX_COLON_ELEMENTS}"),
+            ));
+        }
+        positive(&format!("{F}.axial_stiffness"), b.axial_stiffness)?;
+        positive(&format!("{F}.bending_stiffness"), b.bending_stiffness)?;
+        non_negative(&format!("{F}.mass_per_length"), b.mass_per_length)?;
+        non_negative(&format!("{F}.drag"), b.drag)?;
+        non_negative(&format!("{F}.axial_damping"), b.axial_damping)?;
+        non_negative(&format!("{F}.bending_damping"), b.bending_damping)?;
+        if self.mode == ModelMode::QuasiStatic && b.drag <= 0.0 {
+            return Err(ScenarioError::invalid(
+                format!("{F}.drag"),
+                b.drag,
+                "> 0 in quasi-static mode (the colon's rate term)",
+            ));
+        }
+        if self.mode == ModelMode::Dynamic && b.mass_per_length <= 0.0 && b.drag <= 0.0 {
+            return Err(ScenarioError::invalid(
+                format!("{F}.mass_per_length"),
+                b.mass_per_length,
+                "> 0 (or colon.body.drag > 0) in dynamic mode",
+            ));
+        }
+        let n_nodes = b.elements + 1;
+        // Node / range selectors shared by anchors and tethers.
+        let selector = |field: &str,
+                        node: Option<usize>,
+                        s_from: Option<f64>,
+                        s_to: Option<f64>|
+         -> Result<(), ScenarioError> {
+            match (node, s_from, s_to) {
+                (Some(i), None, None) => {
+                    if i >= n_nodes {
+                        return Err(ScenarioError::invalid(
+                            format!("{field}.node"),
+                            i as f64,
+                            format!("a node index < {n_nodes} (colon.body.elements + 1)"),
+                        ));
+                    }
+                    Ok(())
+                }
+                (None, Some(a), Some(z)) => {
+                    non_negative(&format!("{field}.s_from"), a)?;
+                    if !(z.is_finite() && z >= a) {
+                        return Err(ScenarioError::invalid(
+                            format!("{field}.s_to"),
+                            z,
+                            format!(">= {field}.s_from ({a})"),
+                        ));
+                    }
+                    Ok(())
+                }
+                _ => Err(ScenarioError::Invalid {
+                    field: field.to_string(),
+                    value: format!("node = {node:?}, s_from = {s_from:?}, s_to = {s_to:?}"),
+                    allowed: "either `node` or both `s_from` and `s_to`".into(),
+                }),
+            }
+        };
+        let mut first_fixed = false;
+        for (k, a) in b.anchors.iter().enumerate() {
+            selector(&format!("{F}.anchors[{k}]"), a.node, a.s_from, a.s_to)?;
+            first_fixed |= a.node == Some(0) || a.s_from.is_some_and(|s| s <= 0.0);
+        }
+        if !first_fixed {
+            return Err(ScenarioError::Invalid {
+                field: format!("{F}.anchors"),
+                value: format!("{} anchor(s), none at the first node", b.anchors.len()),
+                allowed: "an anchor on node 0 (the anus, s = 0), where the guide joins".into(),
+            });
+        }
+        for (k, t) in b.tethers.iter().enumerate() {
+            let field = format!("{F}.tethers[{k}]");
+            selector(&field, t.node, t.s_from, t.s_to)?;
+            let (kname, dname, kv, dv, other) = if t.node.is_some() {
+                (
+                    "stiffness",
+                    "damping",
+                    t.stiffness,
+                    t.damping,
+                    t.stiffness_per_length.or(t.damping_per_length),
+                )
+            } else {
+                (
+                    "stiffness_per_length",
+                    "damping_per_length",
+                    t.stiffness_per_length,
+                    t.damping_per_length,
+                    t.stiffness.or(t.damping),
+                )
+            };
+            if let Some(v) = other {
+                return Err(ScenarioError::invalid(
+                    field.clone(),
+                    v,
+                    format!(
+                        "`{kname}`/`{dname}` only ({} tether)",
+                        if t.node.is_some() {
+                            "a node"
+                        } else {
+                            "a range"
+                        }
+                    ),
+                ));
+            }
+            let Some(kv) = kv else {
+                return Err(ScenarioError::Invalid {
+                    field: format!("{field}.{kname}"),
+                    value: "missing".into(),
+                    allowed: "a finite number >= 0".into(),
+                });
+            };
+            non_negative(&format!("{field}.{kname}"), kv)?;
+            non_negative(&format!("{field}.{dname}"), dv.unwrap_or(0.0))?;
         }
         Ok(())
     }

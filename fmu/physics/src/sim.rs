@@ -5,7 +5,8 @@
 use serde::{Deserialize, Serialize};
 
 use crate::colon::Tube;
-use crate::conic::layout::{tdof, xdof};
+use crate::colon_body::ColonBody;
+use crate::conic::layout::{tdof, xdof, ColonLayout, SlotKind, COLON_WINDOW};
 use crate::conic::{ConicProblem, ConicProgram, ConicSolver, Layout};
 use crate::contact::slots::{self, GeometryInputs, SlotGeom};
 use crate::drive;
@@ -73,6 +74,13 @@ pub struct State {
     /// Drive inputs of the last step (the start point of a halved-step retry).
     #[serde(default)]
     pub drive: DriveInputs,
+    /// Deformable colon: node positions [m] (empty for a rigid colon).
+    #[serde(default)]
+    pub y: Vec<V3>,
+    /// Deformable colon: first colon node of each contact slot's window (the program's
+    /// sparsity pattern; see [`crate::conic::layout::ColonLayout`]).
+    #[serde(default)]
+    pub colon_window: Vec<usize>,
 }
 
 impl State {
@@ -86,6 +94,8 @@ impl State {
         self.sliding.clone_from(&other.sliding);
         self.steps = other.steps;
         self.drive = other.drive;
+        self.y.clone_from(&other.y);
+        self.colon_window.clone_from(&other.colon_window);
     }
 }
 
@@ -139,6 +149,12 @@ pub struct Simulation {
     pub(crate) ws: Workspace,
     pub(crate) outputs: StepOutputs,
     pub(crate) stats: SolverStats,
+    /// The deformable colon, if any.
+    pub(crate) body: Option<ColonBody>,
+    /// External point forces on colon nodes (validation loads).
+    pub(crate) colon_ext: Vec<V3>,
+    /// Held velocities of the layout (anchored colon nodes, planar mode).
+    pub(crate) frozen: Vec<usize>,
 }
 
 impl std::fmt::Debug for Simulation {
@@ -156,11 +172,35 @@ impl Simulation {
         scenario.validate()?;
         let model = ScopeModel::new(&scenario.scope);
         let len = model.length();
-        let tube = Tube::new(&scenario.colon, scenario.scope.radius, len + 0.05);
+        let mut tube = Tube::new(&scenario.colon, scenario.scope.radius, len + 0.05);
         let n = model.n_seg;
         let n_nodes = n + 1;
         let n_eq = drive::equality_rows(scenario.drive.mode);
-        let layout = Layout::new(n, tube.capped(), n_eq);
+        let body = scenario
+            .colon
+            .body
+            .as_ref()
+            .map(|b| ColonBody::new(b, &tube));
+        if let Some(b) = &body {
+            tube = tube.with_colon_nodes(&b.rest);
+        }
+        let n_slots_est = Layout::new(n, tube.capped(), n_eq).n_slots;
+        let colon_window = if body.is_some() {
+            vec![0; n_slots_est]
+        } else {
+            Vec::new()
+        };
+        let frozen = frozen_dofs(scenario, n, body.as_ref());
+        let layout = Layout::build(
+            n,
+            tube.capped(),
+            n_eq,
+            body.as_ref().map(|b| ColonLayout {
+                n_nodes: b.n_nodes(),
+                windows: colon_window.clone(),
+            }),
+            &frozen,
+        );
         let n_slots = layout.n_slots;
         let n_v = layout.n_v;
 
@@ -207,6 +247,8 @@ impl Simulation {
             sliding: vec![false; n_slots],
             steps: 0,
             drive: DriveInputs::default(),
+            y: body.as_ref().map(|b| b.rest.clone()).unwrap_or_default(),
+            colon_window,
         };
         let ws = Workspace {
             chain: Chain::new(n),
@@ -240,6 +282,9 @@ impl Simulation {
             ws,
             outputs: StepOutputs::default(),
             stats: SolverStats::default(),
+            colon_ext: vec![V3::zeros(); body.as_ref().map_or(0, ColonBody::n_nodes)],
+            body,
+            frozen,
         };
         sim.state.drive = sim.inputs_at(0.0);
         sim.refresh_projections();
@@ -276,6 +321,8 @@ impl Simulation {
     /// the same scenario.
     pub fn set_state(&mut self, s: State) -> Result<(), StepError> {
         if s.x.len() != self.state.x.len()
+            || s.y.len() != self.state.y.len()
+            || s.colon_window.len() != self.state.colon_window.len()
             || s.theta.len() != self.state.theta.len()
             || s.v.len() != self.state.v.len()
             || s.sliding.len() != self.state.sliding.len()
@@ -285,7 +332,10 @@ impl Simulation {
                 "state does not match this scenario's discretization".into(),
             ));
         }
-        if s.x.iter().any(|p| !p.iter().all(|c| c.is_finite()))
+        if s.x
+            .iter()
+            .chain(&s.y)
+            .any(|p| !p.iter().all(|c| c.is_finite()))
             || s.theta.iter().any(|t| !t.is_finite())
         {
             return Err(StepError::NonFiniteState { time: s.time });
@@ -316,6 +366,18 @@ impl Simulation {
     /// validation cases.
     pub fn set_external_force(&mut self, node: usize, f: V3) {
         self.ext_force[node] = f;
+    }
+    /// The deformable colon, if the scenario has one.
+    #[must_use]
+    pub fn colon_body(&self) -> Option<&ColonBody> {
+        self.body.as_ref()
+    }
+    /// Adds an external point force on colon node `node` [N] (held until changed); used by
+    /// analytic validation cases. Ignored without a deformable colon.
+    pub fn set_colon_external_force(&mut self, node: usize, f: V3) {
+        if let Some(e) = self.colon_ext.get_mut(node) {
+            *e = f;
+        }
     }
     /// Adds an external torque about the axis of segment `seg` [N·m] (held until changed);
     /// used by analytic validation cases.
@@ -411,6 +473,10 @@ impl Simulation {
             return;
         }
         self.ws.slots_fresh = true;
+        if self.body.is_some() {
+            self.tube.move_colon_nodes(&self.state.y);
+            self.sync_layout();
+        }
         let inp = GeometryInputs {
             tube: &self.tube,
             model: &self.model,
@@ -420,8 +486,67 @@ impl Simulation {
             tangents: &self.ws.chain.tangents,
             x: &self.state.x,
             sliding: &self.state.sliding,
+            body: self.body.as_ref(),
         };
         slots::update_geometry(&inp, &mut self.state.proj_segment, &mut self.ws.slots);
+        if self.body.is_some() && self.assign_windows() {
+            self.sync_layout();
+        }
+    }
+
+    /// Re-centres the colon window of every slot coupled to the colon whose element has left
+    /// its window; returns whether any window changed.
+    fn assign_windows(&mut self) -> bool {
+        let Some(body) = &self.body else {
+            return false;
+        };
+        let n_cn = body.n_nodes();
+        let mut changed = false;
+        for sl in 0..self.layout.n_slots {
+            let g = &self.ws.slots[sl];
+            if self.layout.slots[sl].kind == SlotKind::Cap || (g.cw[0] == 0.0 && g.cw[1] == 0.0) {
+                continue;
+            }
+            let inside = (0..2)
+                .all(|b| g.cw[b] == 0.0 || self.layout.window_position(sl, g.cn[b]).is_some());
+            if inside {
+                continue;
+            }
+            let e = g.cn[0];
+            let start = if g.ceta < 0.5 { e.saturating_sub(1) } else { e };
+            self.state.colon_window[sl] = start.min(n_cn - COLON_WINDOW);
+            changed = true;
+        }
+        changed
+    }
+
+    /// Rebuilds the layout (and with it the program and the solver) when the state's colon
+    /// windows differ from the layout's: the sparsity pattern changes only there.
+    fn sync_layout(&mut self) {
+        let Some(body) = &self.body else {
+            return;
+        };
+        if self
+            .layout
+            .colon
+            .as_ref()
+            .is_some_and(|c| c.windows == self.state.colon_window)
+        {
+            return;
+        }
+        self.layout = Layout::build(
+            self.model.n_seg,
+            self.tube.capped(),
+            self.layout.n_eq,
+            Some(ColonLayout {
+                n_nodes: body.n_nodes(),
+                windows: self.state.colon_window.clone(),
+            }),
+            &self.frozen,
+        );
+        self.ws.program = ConicProgram::new(&self.layout);
+        self.ws.solver = ConicSolver::new(&self.layout, self.scenario.solver.max_iterations);
+        self.stats.relayouts += 1;
     }
 
     /// Elastic, wall and gravity energies of the current configuration (with the current
@@ -435,8 +560,42 @@ impl Simulation {
             &self.ws.chain.rest_kappa,
         );
         let wall = slots::wall_energy(&self.ws.slots);
-        let grav = chain::gravity_energy(&self.model, &self.state.x, &self.scenario.gravity);
+        let mut grav = chain::gravity_energy(&self.model, &self.state.x, &self.scenario.gravity);
+        if let Some(b) = &self.body {
+            grav += b.gravity_energy(&self.state.y, &self.scenario.gravity);
+        }
         (el, wall, grav)
+    }
+
+    /// Elastic energy of the deformable colon (axial, bending, tethers) [J]; 0 if rigid.
+    pub(crate) fn colon_elastic_energy(&self) -> f64 {
+        self.body
+            .as_ref()
+            .map_or(0.0, |b| b.elastic_energy(&self.state.y))
+    }
+
+    /// Kinetic energy of the deformable colon's lumped masses for velocities `v` [J].
+    pub(crate) fn colon_kinetic_energy(&self, v: &[f64]) -> f64 {
+        let Some(b) = &self.body else {
+            return 0.0;
+        };
+        let mut e = 0.0;
+        for i in 0..b.n_nodes() {
+            let k = self.layout.cdof(i);
+            for c in 0..3 {
+                e += 0.5 * b.node_mass[i] * v[k + c].powi(2);
+            }
+        }
+        e
+    }
+
+    /// Work potential of the external loads on colon nodes, −Σ F·y [J].
+    pub(crate) fn colon_load_potential(&self) -> f64 {
+        self.colon_ext
+            .iter()
+            .zip(&self.state.y)
+            .map(|(f, y)| -f.dot(y))
+            .sum()
     }
 
     /// Potential energy of the current state (elastic + wall + gravity − work potential of
@@ -450,7 +609,7 @@ impl Simulation {
         let ext: f64 = (0..self.state.x.len())
             .map(|i| -self.ext_force[i].dot(&self.state.x[i]))
             .sum();
-        el + wall + grav + ext
+        el + wall + grav + ext + self.colon_elastic_energy() + self.colon_load_potential()
     }
 
     /// Takes a step of `h` with `inputs` and returns its outputs, then restores the state,
@@ -482,19 +641,24 @@ impl Simulation {
 
     // ---- model-exchange view ------------------------------------------------------------
 
-    /// Number of continuous states: node positions (3 per node) and segment rolls.
+    /// Number of continuous states: node positions (3 per node) and segment rolls, then the
+    /// deformable colon's node positions.
     #[must_use]
     pub fn n_states(&self) -> usize {
-        3 * self.model.n_nodes() + self.model.n_seg
+        3 * self.model.n_nodes() + self.model.n_seg + 3 * self.state.y.len()
     }
 
-    /// Writes the continuous states (x₀…x_N, then θ₀…θ_{N−1}).
+    /// Writes the continuous states (x₀…x_N, then θ₀…θ_{N−1}, then y₀…y_M).
     pub fn get_continuous_states(&self, out: &mut [f64]) {
         let nn = self.model.n_nodes();
         for i in 0..nn {
             out[3 * i..3 * i + 3].copy_from_slice(self.state.x[i].as_slice());
         }
         out[3 * nn..3 * nn + self.model.n_seg].copy_from_slice(&self.state.theta);
+        let base = 3 * nn + self.model.n_seg;
+        for (i, y) in self.state.y.iter().enumerate() {
+            out[base + 3 * i..base + 3 * i + 3].copy_from_slice(y.as_slice());
+        }
     }
 
     /// Overwrites the continuous states (layout of [`Self::get_continuous_states`]).
@@ -518,6 +682,11 @@ impl Simulation {
         self.state
             .theta
             .copy_from_slice(&xs[3 * nn..3 * nn + self.model.n_seg]);
+        let base = 3 * nn + self.model.n_seg;
+        for (i, y) in self.state.y.iter_mut().enumerate() {
+            let k = base + 3 * i;
+            *y = V3::new(xs[k], xs[k + 1], xs[k + 2]);
+        }
         self.ws.slots_fresh = false;
         Ok(())
     }
@@ -557,6 +726,11 @@ impl Simulation {
         for j in 0..self.model.n_seg {
             out[3 * nn + j] = self.state.v[tdof(j)];
         }
+        let base = 3 * nn + self.model.n_seg;
+        for i in 0..self.state.y.len() {
+            let k = self.layout.cdof(i);
+            out[base + 3 * i..base + 3 * i + 3].copy_from_slice(&self.state.v[k..k + 3]);
+        }
         self.state.drive = *inputs;
         Ok(())
     }
@@ -586,12 +760,39 @@ impl Simulation {
         self.outputs.gravity_energy = grav;
         self.outputs.kinetic_energy = if self.scenario.mode == ModelMode::Dynamic {
             chain::kinetic_energy(&self.model, &self.state.v)
+                + self.colon_kinetic_energy(&self.state.v)
         } else {
             0.0
         };
+        self.outputs.colon_elastic_energy = self.colon_elastic_energy();
+        if let Some(b) = &self.body {
+            self.outputs.colon_nodes.clone_from(&self.state.y);
+            self.outputs.max_tether_stretch = b.max_tether_stretch(&self.state.y);
+        }
         if self.outputs.contacts.is_empty() {
             self.outputs.contacts = vec![ContactOutput::default(); self.layout.n_slots];
             self.outputs.node_contact_force = vec![V3::zeros(); n + 1];
         }
     }
+}
+
+/// Velocities held at zero: the anchored colon nodes, and in planar mode the z component of
+/// every scope node but the handle (pinned laterally by its own rows) and of every colon node.
+fn frozen_dofs(sc: &Scenario, n_seg: usize, body: Option<&ColonBody>) -> Vec<usize> {
+    let n_scope_v = 4 * n_seg + 3;
+    let mut out = Vec::new();
+    if sc.planar {
+        out.extend((1..=n_seg).map(|i| xdof(i) + 2));
+    }
+    if let Some(b) = body {
+        for i in 0..b.n_nodes() {
+            let k = n_scope_v + 3 * i;
+            if b.fixed[i] {
+                out.extend([k, k + 1, k + 2]);
+            } else if sc.planar {
+                out.push(k + 2);
+            }
+        }
+    }
+    out
 }

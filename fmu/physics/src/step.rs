@@ -221,6 +221,10 @@ impl Simulation {
             for j in 0..m.n_seg {
                 e += 0.5 * m.seg_inertia[j] * self.state.v[tdof(j)].powi(2);
             }
+            e += self.colon_kinetic_energy(&self.state.v);
+        }
+        if self.body.is_some() {
+            e += self.colon_elastic_energy() + self.colon_load_potential();
         }
         e
     }
@@ -308,6 +312,18 @@ impl Simulation {
             &mut ws.f,
             &mut ws.h_nz,
         );
+        if let Some(b) = &self.body {
+            b.assemble(
+                &self.scenario,
+                &self.layout,
+                &self.state.y,
+                &self.colon_ext,
+                h,
+                &mut ws.f,
+                &mut ws.h_nz,
+                &mut ws.d_nz,
+            );
+        }
         slots::add_curvature_stiffness(&self.layout, &ws.slots, h, &mut ws.h_nz);
         slots::add_blend_forces(&self.layout, &ws.slots, &mut ws.f);
     }
@@ -415,6 +431,10 @@ impl Simulation {
         let mut wall_spring_numeric = 0.0;
         let (mut count, mut fmax, mut pen) = (0usize, 0.0f64, 0.0f64);
         let mut colon_force = V3::zeros();
+        let n_cn = self.state.y.len();
+        let mut colon_force_nodes = std::mem::take(&mut self.outputs.colon_contact_force);
+        colon_force_nodes.resize(n_cn, V3::zeros());
+        colon_force_nodes.iter_mut().for_each(|f| *f = V3::zeros());
         let stick_speed = self.scenario.solver.stick_speed;
         for sl in 0..self.layout.n_slots {
             let g = self.ws.slots[sl];
@@ -433,6 +453,16 @@ impl Simulation {
             }
             for k in 0..st.n_rolls {
                 self.ws.jt_gamma[st.rolls[k]] += g.roll[0][k] * gt1 + g.roll[1][k] * gt2;
+            }
+            // Equal and opposite on the colon's wall point.
+            for b in 0..2 {
+                if g.cw[b] != 0.0 {
+                    let k = self.layout.cdof(g.cn[b]);
+                    for c in 0..3 {
+                        self.ws.jt_gamma[k + c] -= g.cw[b] * imp[c];
+                    }
+                    colon_force_nodes[g.cn[b]] -= (fn_vec + ft_vec) * g.cw[b];
+                }
             }
             let gt = (gt1 * gt1 + gt2 * gt2).sqrt();
             let active = gn > 1e-7 * h;
@@ -499,6 +529,11 @@ impl Simulation {
         for j in (0..n).filter(|_| integrate) {
             self.state.theta[j] += h * self.state.v[tdof(j)];
         }
+        for i in (0..n_cn).filter(|_| integrate) {
+            let k = self.layout.cdof(i);
+            let v = &self.state.v;
+            self.state.y[i] += V3::new(v[k], v[k + 1], v[k + 2]) * h;
+        }
         // Hand reaction from the residual of the unconstrained optimality condition:
         // r = H v + q − Jᵀγ (physical units) at the root DOFs.
         self.ws.hv.iter_mut().for_each(|v| *v = 0.0);
@@ -526,6 +561,21 @@ impl Simulation {
             let qk = prog.q[*dof] / prog.sigma[*dof];
             resid[k] = (self.ws.hv[*dof] + qk - self.ws.jt_gamma[*dof]) / h;
         }
+        // The colon's own balance at its free nodes: (H v + q)_c / h.
+        let mut balance = std::mem::take(&mut self.outputs.colon_balance_force);
+        balance.resize(n_cn, V3::zeros());
+        for i in 0..n_cn {
+            let k = self.layout.cdof(i);
+            let mut b = V3::zeros();
+            if !self.body.as_ref().is_some_and(|bd| bd.fixed[i]) {
+                for c in 0..3 {
+                    b[c] = (self.ws.hv[k + c] + prog.q[k + c] / prog.sigma[k + c]) / h;
+                }
+            }
+            balance[i] = b;
+        }
+        self.outputs.colon_balance_force = balance;
+        self.outputs.colon_contact_force = colon_force_nodes;
         let axis = self.tube.axis;
         let v = &self.state.v;
         let v0 = V3::new(v[0], v[1], v[2]);
@@ -565,6 +615,15 @@ impl Simulation {
                 let k = tdof(j);
                 vmv += m.seg_inertia[j] * v[k] * v[k];
                 kinetic_numeric += 0.5 * m.seg_inertia[j] * (v[k] - prev[k]).powi(2) / h;
+            }
+            if let Some(b) = &self.body {
+                for i in 0..n_cn {
+                    for c in 0..3 {
+                        let k = self.layout.cdof(i) + c;
+                        vmv += b.node_mass[i] * v[k] * v[k];
+                        kinetic_numeric += 0.5 * b.node_mass[i] * (v[k] - prev[k]).powi(2) / h;
+                    }
+                }
             }
         }
         numeric += ((vhv - vmv - h * (visc + hand_diss)) / (2.0 * h)).max(0.0) + kinetic_numeric;

@@ -108,6 +108,18 @@ pub fn assemble(inp: &AssemblyInputs<'_>, slots: &mut [SlotGeom], prog: &mut Con
                 w_n += wa * wa * g.n[c] * g.n[c] * inv_h(x0 + c);
             }
         }
+        // The wall point's own mobility (deformable colon).
+        for b in 0..2 {
+            let wb = g.cw[b];
+            if wb == 0.0 {
+                continue;
+            }
+            let c0 = lay.cdof(g.cn[b]);
+            for c in 0..3 {
+                w_n += wb * wb * g.n[c] * g.n[c] * inv_h(c0 + c);
+                w_t += 0.5 * wb * wb * (g.t1[c] * g.t1[c] + g.t2[c] * g.t2[c]) * inv_h(c0 + c);
+            }
+        }
         // Floor R_n near the rigid limit relative to the Delassus estimate.
         let rn = rn_phys.max(1e-8 * w_n);
         let rt = sigma_reg * w_t;
@@ -137,6 +149,25 @@ pub fn assemble(inp: &AssemblyInputs<'_>, slots: &mut [SlotGeom], prog: &mut Con
                 }
             }
             prog.a_nz[st.g_idx[r]] = -e * s * rr * sg;
+            // The wall point moves with the colon: the relative velocity is J v − J_c v_c.
+            for k in 0..st.n_colon {
+                for c in 0..3 {
+                    prog.a_nz[st.c_idx[r][k][c]] = 0.0;
+                }
+            }
+            for b in 0..2 {
+                let wb = g.cw[b];
+                if wb == 0.0 {
+                    continue;
+                }
+                let k = lay
+                    .window_position(sl, g.cn[b])
+                    .expect("slot geometry keeps its colon nodes in the slot's window");
+                let c0 = lay.cdof(g.cn[b]);
+                for c in 0..3 {
+                    prog.a_nz[st.c_idx[r][k][c]] = e * s * wb * dir[c] * prog.sigma[c0 + c];
+                }
+            }
         }
         for r in 0..2 {
             for k in 0..st.n_rolls {
@@ -179,6 +210,18 @@ pub fn assemble(inp: &AssemblyInputs<'_>, slots: &mut [SlotGeom], prog: &mut Con
             prog.a_nz[lay.eq_idx[r][0].1] = e * prog.sigma[col];
             prog.b[r] = e * inp.targets.roll_change / h;
         }
+    }
+    // Held velocities: identity rows and columns in P, zero q and A columns.
+    for &k in &lay.frozen_p {
+        prog.p_nz[k] = 0.0;
+    }
+    for &k in &lay.frozen {
+        prog.p_nz[lay.diag_idx[k]] = 1.0;
+        prog.sigma[k] = 1.0;
+        prog.q[k] = 0.0;
+    }
+    for &k in &lay.frozen_a {
+        prog.a_nz[k] = 0.0;
     }
     // Scale P symmetrically and q.
     let p = &lay.p_pat;

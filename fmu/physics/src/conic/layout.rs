@@ -70,6 +70,24 @@ pub struct SlotLayout {
     /// P indices (row-major 3×3 local pairs, [`NONE`] below the diagonal) of the blocks
     /// coupling stencil nodes a and b: `h_idx[a][b]`, for the wall-curvature stiffness.
     pub h_idx: [[[usize; 9]; 2]; 2],
+    /// Deformable colon: the window of colon nodes whose velocities may move this slot's wall
+    /// point (`n_colon` of them, consecutive; none for a rigid colon).
+    pub colon: [usize; COLON_WINDOW],
+    pub n_colon: usize,
+    /// A indices of the colon window's columns: [row][window node][position component].
+    pub c_idx: [[[usize; 3]; COLON_WINDOW]; 3],
+}
+
+/// Colon nodes in a slot's window (two elements).
+pub const COLON_WINDOW: usize = 3;
+
+/// The deformable colon's part of a layout.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ColonLayout {
+    /// Number of colon nodes.
+    pub n_nodes: usize,
+    /// First colon node of each slot's window (wall slots; the cap's is the last node).
+    pub windows: Vec<usize>,
 }
 
 /// Fixed structure of the conic program of a scope with `n_seg` segments.
@@ -99,6 +117,21 @@ pub struct Layout {
     pub eq_idx: Vec<Vec<(usize, usize)>>,
     /// The contact slots.
     pub slots: Vec<SlotLayout>,
+    /// Number of the scope's generalized velocities (4N + 3); colon velocities follow.
+    pub n_scope_v: usize,
+    /// The deformable colon's node count and slot windows (None: rigid colon).
+    pub colon: Option<ColonLayout>,
+    /// P indices of each colon element's axial 6×6 block and each interior colon node's
+    /// bending 9×9 block.
+    pub colon_axial_idx: Vec<Vec<usize>>,
+    pub colon_bend_idx: Vec<Vec<usize>>,
+    /// Held velocities (anchored colon nodes, planar mode): their P rows and columns are
+    /// replaced by the identity, their q entries and A columns by zero, so they solve to 0.
+    pub frozen: Vec<usize>,
+    /// P indices of the off-diagonal entries in frozen rows or columns.
+    pub frozen_p: Vec<usize>,
+    /// A indices in frozen columns.
+    pub frozen_a: Vec<usize>,
 }
 
 /// Upper-triangle P indices of the 3×3 block (rows of node a, columns of node b), row-major.
@@ -120,8 +153,27 @@ impl Layout {
     /// (first the lateral pin and the axial row of the handle node, then its roll row).
     #[must_use]
     pub fn new(n: usize, cap: bool, n_eq: usize) -> Layout {
+        Layout::build(n, cap, n_eq, None, &[])
+    }
+
+    /// The layout of a scope of `n` segments with a deformable colon (`colon`) and the held
+    /// velocities `frozen` (indices in v).
+    #[must_use]
+    pub fn build(
+        n: usize,
+        cap: bool,
+        n_eq: usize,
+        colon: Option<ColonLayout>,
+        frozen: &[usize],
+    ) -> Layout {
         let n_nodes = n + 1;
-        let n_v = 4 * n + 3;
+        let n_scope_v = 4 * n + 3;
+        let n_cn = colon.as_ref().map_or(0, |c| c.n_nodes);
+        let n_v = n_scope_v + 3 * n_cn;
+        let cx = |c: usize| {
+            let k = n_scope_v + 3 * c;
+            [k, k + 1, k + 2]
+        };
         let nx = |i: usize| [xdof(i), xdof(i) + 1, xdof(i) + 2];
         let mut kinds: Vec<SlotKind> = (0..n_nodes).map(SlotKind::Node).collect();
         kinds.extend((0..n).map(SlotKind::Segment));
@@ -159,6 +211,22 @@ impl Layout {
         for d in &twist_dofs {
             add_upper_block(&mut pb, d);
         }
+        let mut colon_axial_dofs = Vec::new();
+        let mut colon_bend_dofs = Vec::new();
+        for e in 0..n_cn.saturating_sub(1) {
+            let d: Vec<usize> = cx(e).into_iter().chain(cx(e + 1)).collect();
+            add_upper_block(&mut pb, &d);
+            colon_axial_dofs.push(d);
+        }
+        for i in 1..n_cn.saturating_sub(1) {
+            let d: Vec<usize> = cx(i - 1)
+                .into_iter()
+                .chain(cx(i))
+                .chain(cx(i + 1))
+                .collect();
+            add_upper_block(&mut pb, &d);
+            colon_bend_dofs.push(d);
+        }
         for k in 0..n_v {
             pb.add(k, k);
         }
@@ -180,7 +248,30 @@ impl Layout {
             .iter()
             .map(|d| upper_block_indices(&p_pat, d))
             .collect();
-
+        let colon_axial_idx = colon_axial_dofs
+            .iter()
+            .map(|d| upper_block_indices(&p_pat, d))
+            .collect();
+        let colon_bend_idx = colon_bend_dofs
+            .iter()
+            .map(|d| upper_block_indices(&p_pat, d))
+            .collect();
+        // Colon window of each slot: consecutive nodes from its window start.
+        let window = |sl: usize, kind: SlotKind| -> ([usize; COLON_WINDOW], usize) {
+            let mut w = [NONE; COLON_WINDOW];
+            let Some(c) = colon.as_ref() else {
+                return (w, 0);
+            };
+            let start = match kind {
+                SlotKind::Cap => n_cn - 1,
+                _ => c.windows[sl].min(n_cn - 1),
+            };
+            let count = COLON_WINDOW.min(n_cn - start);
+            for (k, slot) in w.iter_mut().enumerate().take(count) {
+                *slot = start + k;
+            }
+            (w, count)
+        };
         // Stencils.
         let stencil = |kind: SlotKind| -> ([usize; 2], usize, [usize; 2], [f64; 2], usize) {
             match kind {
@@ -226,6 +317,14 @@ impl Layout {
                     ab.add(r0 + r, col);
                 }
             }
+            let (cw, ncw) = window(sl, kind);
+            for r in 0..3 {
+                for &c in cw.iter().take(ncw) {
+                    for col in cx(c) {
+                        ab.add(r0 + r, col);
+                    }
+                }
+            }
         }
         let m = n_eq + 3 * n_slots;
         let a_pat = ab.build(m, n_z);
@@ -262,7 +361,19 @@ impl Layout {
                         h_idx[a][b] = block3(&p_pat, nodes[a], nodes[b]);
                     }
                 }
+                let (cw, ncw) = window(sl, kind);
+                let mut c_idx = [[[NONE; 3]; COLON_WINDOW]; 3];
+                for r in 0..3 {
+                    for (k, &c) in cw.iter().take(ncw).enumerate() {
+                        for (q, col) in cx(c).into_iter().enumerate() {
+                            c_idx[r][k][q] = a_pat.index(r0 + r, col);
+                        }
+                    }
+                }
                 SlotLayout {
+                    colon: cw,
+                    n_colon: ncw,
+                    c_idx,
                     kind,
                     nodes,
                     n_nodes: n_nodes_s,
@@ -276,7 +387,31 @@ impl Layout {
                 }
             })
             .collect();
+        let mut is_frozen = vec![false; n_v];
+        for &k in frozen {
+            is_frozen[k] = true;
+        }
+        let mut frozen_p = Vec::new();
+        for c in 0..p_pat.n {
+            for k in p_pat.colptr[c]..p_pat.colptr[c + 1] {
+                let r = p_pat.rowval[k];
+                if r != c && r < n_v && c < n_v && (is_frozen[r] || is_frozen[c]) {
+                    frozen_p.push(k);
+                }
+            }
+        }
+        let mut frozen_a = Vec::new();
+        for &c in frozen {
+            frozen_a.extend(a_pat.colptr[c]..a_pat.colptr[c + 1]);
+        }
         Layout {
+            n_scope_v,
+            colon,
+            colon_axial_idx,
+            colon_bend_idx,
+            frozen: frozen.to_vec(),
+            frozen_p,
+            frozen_a,
             n_seg: n,
             n_v,
             n_slots,
@@ -290,6 +425,21 @@ impl Layout {
             eq_idx,
             slots,
         }
+    }
+
+    /// Index of colon node `c`'s first position coordinate in v.
+    #[inline]
+    #[must_use]
+    pub fn cdof(&self, c: usize) -> usize {
+        self.n_scope_v + 3 * c
+    }
+
+    /// Position of colon node `c` in slot `sl`'s window, if there.
+    #[inline]
+    #[must_use]
+    pub fn window_position(&self, sl: usize, c: usize) -> Option<usize> {
+        let s = &self.slots[sl];
+        s.colon.iter().take(s.n_colon).position(|&w| w == c)
     }
 
     /// Number of primal variables (velocities and impulses).

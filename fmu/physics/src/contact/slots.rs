@@ -27,6 +27,7 @@
 //! Not in contact: the scope with itself.
 
 use crate::colon::Tube;
+use crate::colon_body::ColonBody;
 use crate::conic::layout::{xdof, Layout, SlotKind, NONE};
 use crate::contact::law::SlotLaw;
 use crate::geometry::{perpendicular, V3};
@@ -79,7 +80,18 @@ pub struct SlotGeom {
     /// Axial force on the contact point from the law's variation along the tube [N]
     /// (−½ dK/ds φ² ∇s; non-zero in the anal funnel).
     pub blend_force: V3,
+    /// Deformable colon: the nodes of the wall point's element and their lever ratios (the
+    /// wall point moves as Σ cw_b ẏ_{cn_b}); zero weights when the slot is clear of the wall
+    /// by more than [`COLON_COUPLING_GAP`].
+    pub cn: [usize; 2],
+    pub cw: [f64; 2],
+    /// Parameter of the wall point on its colon element (0 at node cn₀, 1 at cn₁).
+    pub ceta: f64,
 }
+
+/// A slot further from the wall than this [m] is posed against a wall held still for the
+/// step (it can meet no wall that moves in one step less than this).
+pub const COLON_COUPLING_GAP: f64 = 5e-3;
 
 /// Tributary length of scope of each wall sample point [m]: nodes 0…N (a quarter of each
 /// adjacent segment), then segment midpoints 0…N−1 (half the segment). They sum to the
@@ -134,6 +146,8 @@ pub struct GeometryInputs<'a> {
     pub x: &'a [V3],
     /// Friction state of each slot (true = sliding).
     pub sliding: &'a [bool],
+    /// The deformable colon, if any (the tube's vertices are its nodes).
+    pub body: Option<&'a ColonBody>,
 }
 
 /// Velocity of a slot's contact point (lever ratios of `g`) from generalized velocities `v`.
@@ -145,7 +159,31 @@ pub fn point_velocity(layout: &Layout, sl: usize, g: &SlotGeom, v: &[f64]) -> V3
         let k = xdof(s.nodes[a]);
         u += V3::new(v[k], v[k + 1], v[k + 2]) * g.w[a];
     }
+    for b in 0..2 {
+        if g.cw[b] != 0.0 {
+            let k = layout.cdof(g.cn[b]);
+            u -= V3::new(v[k], v[k + 1], v[k + 2]) * g.cw[b];
+        }
+    }
     u
+}
+
+/// The colon coupling of a wall slot whose foot lies on tube segment `seg` at parameter
+/// `param` (tube segment k ≥ 1 is colon element k − 1; segment 0 is the fixed guide).
+fn colon_coupling(
+    body: &ColonBody,
+    seg: usize,
+    param: f64,
+    gap: f64,
+) -> ([usize; 2], [f64; 2], f64) {
+    if seg == 0 || gap >= COLON_COUPLING_GAP {
+        return ([NONE; 2], [0.0; 2], 0.0);
+    }
+    let e = (seg - 1).min(body.n_el - 1);
+    let eta = param.clamp(0.0, 1.0);
+    // Anchored nodes keep their weights: their velocities are held by the layout, and the
+    // share of the reaction they take is what the anchor carries.
+    ([e, e + 1], [1.0 - eta, eta], eta)
 }
 
 /// Arc-length step of the lumen radius' slope R′(s) (central difference) [m].
@@ -160,7 +198,13 @@ const SLOPE_SPAN: f64 = 1e-3;
 /// along the wall's true normal −∇φ/|∇φ| with the gap φ/|∇φ| (the distance to the wall to
 /// first order), so the wall force is the gradient of the wall energy ½ K (φ/|∇φ|)² and a
 /// scope sliding into a narrowing lumen is pushed back along the axis as well.
-fn wall_frame(tube: &Tube, r: f64, p: &V3, hint: usize) -> (V3, V3, V3, f64, f64, f64, usize, f64) {
+#[allow(clippy::type_complexity)]
+fn wall_frame(
+    tube: &Tube,
+    r: f64,
+    p: &V3,
+    hint: usize,
+) -> (V3, V3, V3, f64, f64, f64, usize, f64, f64) {
     let pr = tube.project_from(p, hint);
     let d = p - pr.foot;
     let dist = d.norm();
@@ -182,7 +226,17 @@ fn wall_frame(tube: &Tube, r: f64, p: &V3, hint: usize) -> (V3, V3, V3, f64, f64
     let nrm = -grad / g_norm;
     let t1 = perpendicular(&nrm, &pr.tangent);
     let t2 = nrm.cross(&t1);
-    (nrm, t1, t2, phi / g_norm, dist, pr.s, pr.segment, kappa_c)
+    (
+        nrm,
+        t1,
+        t2,
+        phi / g_norm,
+        dist,
+        pr.s,
+        pr.segment,
+        kappa_c,
+        pr.param,
+    )
 }
 
 /// Roll coupling of a slot with normal `n` and tangents `t1`, `t2`.
@@ -262,22 +316,30 @@ pub fn update_geometry(inp: &GeometryInputs<'_>, proj_segment: &mut [usize], out
             SlotKind::Node(i) => {
                 let k = point_index(kind, n);
                 let p = inp.x[i];
-                let (nrm, t1, t2, gap, dist, s, seg, kc) = wall_frame(tube, r, &p, proj_segment[k]);
+                let (nrm, t1, t2, gap, dist, s, seg, kc, param) =
+                    wall_frame(tube, r, &p, proj_segment[k]);
                 proj_segment[k] = seg;
                 g.point = p;
                 g.w = [1.0, 0.0];
                 set_wall(&mut g, inp, sl, k, (nrm, t1, t2, gap, dist, s, kc));
+                if let Some(b) = inp.body {
+                    (g.cn, g.cw, g.ceta) = colon_coupling(b, seg, param, g.gap);
+                }
             }
             SlotKind::Segment(j) => {
                 let k = point_index(kind, n);
                 let xi = 0.5;
                 let p = inp.x[j] + (inp.x[j + 1] - inp.x[j]) * xi;
-                let (nrm, t1, t2, gap, dist, s, seg, kc) = wall_frame(tube, r, &p, proj_segment[k]);
+                let (nrm, t1, t2, gap, dist, s, seg, kc, param) =
+                    wall_frame(tube, r, &p, proj_segment[k]);
                 proj_segment[k] = seg;
                 g.point = p;
                 g.xi = xi;
                 g.w = [1.0 - xi, xi];
                 set_wall(&mut g, inp, sl, k, (nrm, t1, t2, gap, dist, s, kc));
+                if let Some(b) = inp.body {
+                    (g.cn, g.cw, g.ceta) = colon_coupling(b, seg, param, g.gap);
+                }
             }
             SlotKind::Cap => {
                 // Flat plane at the end of the centreline against the tip node.
@@ -300,6 +362,14 @@ pub fn update_geometry(inp: &GeometryInputs<'_>, proj_segment: &mut [usize], out
                 } else {
                     g.gap = FAR_GAP;
                     g.live = false;
+                }
+                // The cap moves with the colon's last node.
+                if let Some(b) = inp.body {
+                    let last = b.n_el;
+                    if g.live {
+                        g.cn = [last, NONE];
+                        g.cw = [1.0, 0.0];
+                    }
                 }
             }
         }
@@ -403,7 +473,7 @@ pub fn refine_normals(
         let ui = point_velocity(layout, sl, &g, v);
         let x0 = g.point;
         let x1 = x0 + ui * h;
-        let (n1, t1, t2, gap1, dist1, s1, _, kc1) = wall_frame(tube, r, &x1, hint);
+        let (n1, t1, t2, gap1, dist1, s1, _, kc1, _) = wall_frame(tube, r, &x1, hint);
         let clearance = tube.radius(s1) - r;
         let lin_gap = g.gap + h * (-g.n.dot(&ui));
         if gap1 < 0.0 && gap1 < lin_gap - (0.1 * clearance).max(1e-5) && dist1 > 1e-12 {
