@@ -14,6 +14,7 @@
 //! | `fig12_picture` | VES paper Fig. 12(a) | scope, colon circles and reactive-force vectors in x–y / x–z projections, animated GIF, VTK time series |
 //! | `fig8` | VES paper Fig. 8(a)(b) | free mode force ≈ 0; elastic mode slope = k for three k; slip makes it diverge; return to the contact depth |
 //! | `seed2` | beam-element report (Gupta and Agarwal 2019) tables 2–3 | 10-element scope in a rigid 1.38 m planar colon, constant rear velocity, 5 s in 20,000 steps: push force and tip path |
+//! | `seed2_deformable` | beam-element report (Gupta and Agarwal 2019) tables 2–3 | the same in a deformable 23-element colon anchored at three nodes, planar: push force, colon deformation, scope stress, both bodies at four instants |
 //! | `analytic` | cantilever, capstan, Euler buckling, stick/slip | simulated vs formula, relative error |
 //! | `convergence` | self-convergence | handle force and tip path vs segment count and step; the discretization where changes drop below 2 % |
 //! | `solver_crosscheck` | cvxpy + ECOS (independent) | objective, primal and impulses of sampled conic programs agree within 1e-5 relative |

@@ -30,6 +30,12 @@ pub struct Frame {
     pub contact_count: usize,
     /// Largest wall penetration [m].
     pub max_penetration: f64,
+    /// Deformable colon: node positions [m] (empty for a rigid colon).
+    #[serde(default)]
+    pub colon_nodes: Vec<[f64; 3]>,
+    /// Deformable colon: largest tethered-node displacement from rest [m].
+    #[serde(default)]
+    pub max_tether_stretch: f64,
 }
 
 fn a3(v: &nalgebra::Vector3<f64>) -> [f64; 3] {
@@ -52,6 +58,8 @@ impl Frame {
             node_force: o.node_contact_force.iter().map(a3).collect(),
             contact_count: o.contact_count,
             max_penetration: o.max_penetration,
+            colon_nodes: o.colon_nodes.iter().map(a3).collect(),
+            max_tether_stretch: o.max_tether_stretch,
         }
     }
 }
@@ -114,6 +122,17 @@ impl TubeGeometry {
             ],
             self.radius[k - 1] + w * (self.radius[k] - self.radius[k - 1]),
         )
+    }
+
+    /// The geometry with a deformable colon's vertices at `colon_nodes` (the frame's; the
+    /// guide and the material arc lengths and radii stay). Unchanged for a rigid colon.
+    #[must_use]
+    pub fn moved(&self, colon_nodes: &[[f64; 3]]) -> TubeGeometry {
+        let mut g = self.clone();
+        if !colon_nodes.is_empty() && colon_nodes.len() + 1 == g.points.len() {
+            g.points[1..].copy_from_slice(colon_nodes);
+        }
+        g
     }
 
     /// Length of the colon centreline [m].

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use ves_validation::cases::{fig12, fig8, seed2};
+use ves_validation::cases::{fig12, fig8, seed2, seed2_deformable};
 use ves_validation::golden::{self, Tol};
 use ves_validation::trace::run_scenario;
 use ves_validation::{run_selected, select, Ctx, Status};
@@ -81,6 +81,25 @@ fn seed2_golden() {
         "seed2 golden: worst deviation {:.1} % of the tolerance",
         100.0 * worst
     );
+}
+
+/// Seed 2 in the deformable colon (the report's own setup): 20,000 steps without a solver
+/// failure, the colon moving (≥ 1 mm) while its anchors hold, the motion planar, the push force
+/// in the plausibility band; both figures written.
+#[test]
+fn seed2_in_the_deformable_colon() {
+    let dir = out_dir("seed2_deformable");
+    let ctx = Ctx::new(&dir).unwrap();
+    let out = seed2_deformable::run(&ctx).unwrap();
+    for m in &out.metrics {
+        eprintln!("{}: {} {}", m.name, m.value_text(), m.unit);
+        assert!(m.passed, "{m:?}");
+    }
+    assert_eq!(out.plots.len(), 2);
+    for p in &out.plots {
+        let bytes = std::fs::read(dir.join(p)).unwrap();
+        assert!(bytes.len() > 20_000, "{p} is empty");
+    }
 }
 
 /// The fast cases through the runner (report, plots, pass/fail).

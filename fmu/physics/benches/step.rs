@@ -222,7 +222,8 @@ fn bench(c: &mut Criterion) {
             COUNT.load(Ordering::SeqCst)
         );
     }
-    let rigid60 = median_step_time(&mut sims[1].2, &sims[1].3.clone(), sims[1].1, 300);
+    let (h60, inp60) = (sims[1].1, sims[1].3);
+    let rigid60 = median_step_time(&mut sims[1].2, &inp60, h60, 300);
     let soft60 = median_step_time(&mut sim_c, &inp_c, h_c, 300);
     println!(
         "  60 segments, deformable colon (60 elements), held: {:8.1} us/step, ratio to rigid \

@@ -7,6 +7,7 @@ pub mod fig12;
 pub mod fig12_picture;
 pub mod fig8;
 pub mod seed2;
+pub mod seed2_deformable;
 
 use crate::case::CaseSpec;
 
@@ -62,6 +63,21 @@ pub fn catalogue() -> Vec<CaseSpec> {
         fast: false,
         cost: 40,
         run: seed2::run,
+    },
+    CaseSpec {
+        name: "seed2_deformable",
+        title: "Beam-element report setup in a deformable, anchored 1.38 m planar colon (the report's own \
+            setup)",
+        reference: "Gupta and Agarwal 2019, \"Flexible Endoscopic Robot\", tables 2–3 and \"Simulation \
+            Details\": the 23-element colon (EA 500, EI 0.0025, 0.08532 kg/m) anchored at three positions, \
+            the 10-element scope pushed at constant rear velocity, μ = 0.4, 5 s in 20,000 steps, planar. The \
+            report gives no force curve: plausibility bands (Appleyard et al. 2000), the colon moving, the \
+            anchors holding, the motion staying planar; forces, colon deformation and scope stress over time, \
+            and both bodies at four instants.",
+        scenario: Some("validation/cases/seed2_deformable.toml"),
+        fast: false,
+        cost: 40,
+        run: seed2_deformable::run,
     },
     CaseSpec {
         name: "analytic",
