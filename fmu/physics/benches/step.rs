@@ -106,7 +106,7 @@ fn deformable(segments: usize, elements: usize) -> Scenario {
 
 /// Median step time and relayouts of `steps` scripted steps of an insertion at `rate` [m/s]
 /// from the warmed state.
-fn moving_median(sc: &Scenario, rate: f64, steps: usize) -> (f64, u64, usize) {
+fn moving_median(sc: &Scenario, rate: f64, steps: usize) -> (f64, u64, usize, u64) {
     let mut sc = sc.clone();
     sc.drive.insertion = Schedule::Ramp {
         start: 0.8,
@@ -116,6 +116,7 @@ fn moving_median(sc: &Scenario, rate: f64, steps: usize) -> (f64, u64, usize) {
     };
     let (mut sim, _) = warmed(&sc, 300);
     let r0 = sim.stats().relayouts;
+    let e0 = sim.stats().energy_retries;
     let mut t: Vec<f64> = (0..steps)
         .map(|_| {
             let s = Instant::now();
@@ -128,6 +129,7 @@ fn moving_median(sc: &Scenario, rate: f64, steps: usize) -> (f64, u64, usize) {
         t[steps / 2],
         sim.stats().relayouts - r0,
         sim.outputs().contact_count,
+        sim.stats().energy_retries - e0,
     )
 }
 
@@ -234,11 +236,12 @@ fn bench(c: &mut Criterion) {
         sim_c.outputs().contact_count,
         sim_c.outputs().solver_iterations
     );
-    let (rm, _, rc) = moving_median(&curved(60), 0.03, 300);
-    let (dm, relayouts, dc) = moving_median(&sc_c, 0.03, 300);
+    let (rm, _, rc, re) = moving_median(&curved(60), 0.03, 300);
+    let (dm, relayouts, dc, de) = moving_median(&sc_c, 0.03, 300);
     println!(
-        "  60 segments, inserting at 3 cm/s, 300 steps: rigid {:8.1} us/step ({rc} contacts), \
-         deformable {:8.1} us/step ({dc} contacts), ratio {:5.2}, {relayouts} relayouts",
+        "  60 segments, inserting at 3 cm/s, 300 steps: rigid {:8.1} us/step ({rc} contacts, \
+         {re} energy retries), deformable {:8.1} us/step ({dc} contacts, {de} energy retries), \
+         ratio {:5.2}, {relayouts} relayouts",
         rm * 1e6,
         dm * 1e6,
         dm / rm

@@ -146,8 +146,9 @@ impl ColonBody {
 
     /// Elastic forces into `f`, h²K + hD (+ M in dynamic mode) into `h_nz`, D into `d_nz`
     /// (added to the scope's, on the colon blocks of `layout`), body loads (gravity, external
-    /// node forces `ext`) into `f`. K is the Gauss–Newton stiffness plus the positive part of
-    /// each spring's transverse (tension) stiffness.
+    /// node forces `ext`) into `f`, and in dynamic mode the momentum of the previous
+    /// velocities `v_prev` as M v⁻/h (so that q = −h f carries −M v⁻). K is the Gauss–Newton
+    /// stiffness plus the positive part of each spring's transverse (tension) stiffness.
     #[allow(clippy::too_many_arguments)]
     pub fn assemble(
         &self,
@@ -155,6 +156,7 @@ impl ColonBody {
         layout: &Layout,
         y: &[V3],
         ext: &[V3],
+        v_prev: &[f64],
         h: f64,
         f: &mut [f64],
         h_nz: &mut [f64],
@@ -249,6 +251,11 @@ impl ColonBody {
                 i,
                 &((self.rest[i] - y[i]) * k + g * self.node_mass[i] + ext[i]),
             );
+            if dynamic {
+                let kd = layout.cdof(i);
+                let p = V3::new(v_prev[kd], v_prev[kd + 1], v_prev[kd + 2]) * (mass / h);
+                add(f, i, &p);
+            }
         }
     }
 

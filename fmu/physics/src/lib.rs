@@ -11,6 +11,7 @@
 //!  scope/    mod.rs        discretization (graded segments, per-joint stiffness, masses)
 //!            chain.rs      chain mechanics: frames, elastic forces f, step matrix H, energies
 //!  colon.rs                the tube: guide + centreline + radius, nearest-point search
+//!  colon_body.rs           the deformable, anchored colon: beam elements, anchors, tethers
 //!  contact/  law.rs        the contact law (wall stiffness, damping, friction): one home
 //!            slots.rs      contact slots and their geometry at the start of a step
 //!  drive.rs                the hand: pin, prescribed motion or applied thrust, reaction
@@ -68,6 +69,15 @@
 //! uses μ_d, otherwise μ_s. In contact: the scope with the tube (guide, colon wall, cap); not
 //! in contact: the scope with itself.
 //!
+//! **Deformable colon** (`[colon.body]`, [`colon_body`]): the centreline becomes a second body
+//! of the same step — beam elements (EA, EI, mass, drag, viscosities) with anchored nodes and
+//! mesenteric tethers toward the rest shape; the tube's radius rides on the material arc
+//! length. Each contact's wall point moves with its colon element's two nodes by the lever
+//! ratios (a corner region between elements projects to the node), the reaction acts equally
+//! and oppositely on them, and the colon's velocities join the scope's in the one conic
+//! program: friction stays a cone and the step one Clarabel call. `planar = true` holds every
+//! node of both bodies in the x–y plane.
+//!
 //! ## The conic program of one step (step h)
 //! ```text
 //!  minimize    ½ vᵀ H v + qᵀ v + Σ_i ½ γ_iᵀ R_i γ_i
@@ -86,7 +96,9 @@
 //!
 //! Implementation notes: one contact slot per node and per segment midpoint plus one cap slot
 //! on the tip, so the sparsity pattern never changes and every step only updates P, q, A, b
-//! (presolve and zero dropping off); the problem is non-dimensionalized by Jacobi scaling
+//! (presolve and zero dropping off) — with a deformable colon, while every contact's colon
+//! element stays within its slot's window of three colon nodes (a contact moving on along the
+//! colon re-centres its window and the pattern is rebuilt once: `SolverStats::relayouts`); the problem is non-dimensionalized by Jacobi scaling
 //! (v = Σ ṽ with Σ = diag(H)^{−½}, γ scaled by R_n^{−½}); `AlmostSolved` is accepted and
 //! counted. Each contact is posed as the wall's tangent plane at the start of the step, with
 //! the wall curvature's stiffness in H; a contact that a solve carries through the wall in

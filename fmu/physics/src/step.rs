@@ -318,6 +318,7 @@ impl Simulation {
                 &self.layout,
                 &self.state.y,
                 &self.colon_ext,
+                &ws.step_start_v,
                 h,
                 &mut ws.f,
                 &mut ws.h_nz,

@@ -325,3 +325,70 @@ fn bad_colon_bodies_are_rejected_with_the_field_named() {
         other => panic!("{other:?}"),
     }
 }
+
+/// The soft tethered colon of the momentum test.
+fn soft_bend() -> Scenario {
+    let s_end = 0.08 + 0.06 * std::f64::consts::FRAC_PI_2 + 0.25;
+    let mut b = body(40, 50.0, 0.0025);
+    b.drag = 0.5;
+    b.axial_damping = 0.5;
+    b.bending_damping = 1e-4;
+    b.anchors.push(AnchorSpec {
+        node: None,
+        s_from: Some(0.0),
+        s_to: Some(0.04),
+    });
+    b.tethers.push(tether_range(0.04, s_end, 200.0, 1.0));
+    bend(Some(b))
+}
+
+/// Energy over a whole run with a moving colon: the hand's work equals the change of stored
+/// energy (scope and colon elastic, tethers, wall, kinetic) plus what was dissipated (scope and
+/// colon viscosities and drag, tether dampers, friction, wall damping, the implicit step),
+/// within 1 %, quasi-static and dynamic. Every term is a separate output.
+#[test]
+fn deformable_colon_balances_its_energy() {
+    let qs = soft_bend();
+    let mut dy = soft_bend();
+    dy.mode = ves_physics::ModelMode::Dynamic;
+    dy.scope.mass_per_length = 0.2;
+    dy.internal_step = 0.001;
+    if let Some(b) = dy.colon.body.as_mut() {
+        b.mass_per_length = 0.0853;
+    }
+    for (name, sc, steps) in [("quasi-static", &qs, 800), ("dynamic", &dy, 4000)] {
+        let mut sim = Simulation::new(sc).unwrap();
+        let h = sc.internal_step;
+        let stored = |o: &ves_physics::StepOutputs| {
+            o.elastic_energy
+                + o.colon_elastic_energy
+                + o.wall_energy
+                + o.gravity_energy
+                + o.kinetic_energy
+        };
+        let e0 = stored(sim.outputs());
+        let (mut input, mut diss, mut num, mut colon_e) = (0.0, 0.0, 0.0, 0.0f64);
+        for _ in 0..steps {
+            let o = sim.step_scripted(h).unwrap();
+            input += o.input_power * h;
+            diss += o.dissipated_power * h;
+            num += o.integrator_dissipation * h;
+            colon_e = colon_e.max(o.colon_elastic_energy);
+        }
+        let de = stored(sim.outputs()) - e0;
+        let residual = input - de - diss - num;
+        eprintln!(
+            "{name}: input {input:.6e} J = stored {de:.6e} + dissipated {diss:.6e} + integrator \
+             {num:.6e} (residual {:.3} % of the input); colon elastic energy up to {colon_e:.3e} J",
+            100.0 * residual / input
+        );
+        assert!(
+            colon_e > 0.05 * input,
+            "{name}: the colon must store energy"
+        );
+        assert!(
+            residual.abs() <= 0.01 * input,
+            "{name}: {residual} of {input}"
+        );
+    }
+}
