@@ -453,10 +453,10 @@ impl Simulation {
             friction_power += -(gt1 * ut1 + gt2 * ut2) / h;
             let gap_end = g.gap + h * un;
             if active {
-                wall_damp_power += g.law.d * un * un;
+                wall_damp_power += g.law.damping_rate(g.gap) * un * un;
                 if g.gap < 0.0 && gap_end < 0.0 {
                     // The implicit spring's numerical dissipation ½ h K u_n² (per unit time).
-                    wall_spring_numeric += 0.5 * h * g.law.k * un * un;
+                    wall_spring_numeric += 0.5 * h * g.law.spring_rate(g.gap) * un * un;
                 }
             }
             let at = match st.kind {

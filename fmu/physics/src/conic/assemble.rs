@@ -83,7 +83,7 @@ pub fn assemble(inp: &AssemblyInputs<'_>, slots: &mut [SlotGeom], prog: &mut Con
     for sl in 0..lay.n_slots {
         let g = slots[sl];
         let st = &lay.slots[sl];
-        let rn_phys = g.law.normal_compliance(h);
+        let rn_phys = g.law.normal_compliance(g.gap, h);
         // Delassus-diagonal estimate w = J diag(H)^-1 Jᵀ for the normal and tangent rows.
         let sigma = &prog.sigma;
         let inv_h = |k: usize| sigma[k] * sigma[k];
@@ -110,7 +110,7 @@ pub fn assemble(inp: &AssemblyInputs<'_>, slots: &mut [SlotGeom], prog: &mut Con
         }
         // Floor R_n near the rigid limit relative to the Delassus estimate.
         let rn = rn_phys.max(1e-8 * w_n);
-        let rt = sigma_reg * w_t;
+        let rt = g.law.tangential_compliance(h, sigma_reg * w_t);
         slots[sl].rt = rt;
         let sg = 1.0 / rn.sqrt();
         let gbase = n_v + 3 * sl;

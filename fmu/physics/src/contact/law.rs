@@ -109,12 +109,57 @@ impl SlotLaw {
         self.d / self.k
     }
 
-    /// Normal compliance of the impulse R_n = 1 / (h K (h + τ)).
+    /// Normal compliance of the impulse at the start-of-step gap φ, R_n = 1 / (h K (h + τ)).
     #[inline]
     #[must_use]
-    pub fn normal_compliance(&self, h: f64) -> f64 {
+    pub fn normal_compliance(&self, _gap: f64, h: f64) -> f64 {
         let tau = self.relaxation_time();
         1.0 / (h * self.k * (h + tau))
+    }
+
+    /// Tangential compliance R_t of the slot's impulse, given the step's regularization
+    /// `regularization` (σ_reg times the Delassus estimate).
+    #[inline]
+    #[must_use]
+    pub fn tangential_compliance(&self, _h: f64, regularization: f64) -> f64 {
+        regularization
+    }
+
+    /// Stiffness of the step's model of the law at the start-of-step gap φ [N/m] (what the
+    /// implicit step's numerical dissipation ½ h k u_n² is computed with).
+    #[inline]
+    #[must_use]
+    pub fn spring_rate(&self, _gap: f64) -> f64 {
+        self.k
+    }
+
+    /// Damping of the step's model of the law at the start-of-step gap φ [N·s/m].
+    #[inline]
+    #[must_use]
+    pub fn damping_rate(&self, _gap: f64) -> f64 {
+        self.d
+    }
+
+    /// Elastic part of the normal force at gap φ [N]: K δ, δ = −φ (zero out of contact).
+    #[inline]
+    #[must_use]
+    pub fn elastic_force(&self, gap: f64) -> f64 {
+        if gap >= 0.0 {
+            0.0
+        } else {
+            self.k * (-gap)
+        }
+    }
+
+    /// Potential of the law's elastic force at gap φ [J]: ½ K φ² in contact, zero outside.
+    #[inline]
+    #[must_use]
+    pub fn potential(&self, gap: f64) -> f64 {
+        if gap < 0.0 {
+            0.5 * self.k * gap * gap
+        } else {
+            0.0
+        }
     }
 
     /// Target normal velocity v̂_n = −φ/(h + τ) for a signed gap φ.
@@ -150,13 +195,10 @@ impl SlotLaw {
         if gap >= 0.0 {
             return (0.0, 0.0);
         }
-        let circ = if rho > 0.0 {
-            self.k * (-gap) / rho
-        } else {
-            0.0
-        };
+        let force = self.elastic_force(gap);
+        let circ = if rho > 0.0 { force / rho } else { 0.0 };
         let axial = if kappa_c > 0.0 {
-            self.k * (-gap) * kappa_c / (1.0 + kappa_c * rho)
+            force * kappa_c / (1.0 + kappa_c * rho)
         } else {
             0.0
         };

@@ -361,13 +361,14 @@ pub fn add_blend_forces(layout: &Layout, slots: &[SlotGeom], f: &mut [f64]) {
     }
 }
 
-/// Wall energy stored in the slots' springs, ½ k φ² over penetrating slots [J].
+/// Wall energy stored in the slots' springs, the potential of each slot's law (½ k φ² for
+/// the linear law) over penetrating slots [J].
 #[must_use]
 pub fn wall_energy(slots: &[SlotGeom]) -> f64 {
     let mut wall = 0.0;
     for g in slots {
         if g.gap < 0.0 {
-            wall += 0.5 * g.law.k * g.gap * g.gap;
+            wall += g.law.potential(g.gap);
         }
     }
     wall
