@@ -223,7 +223,80 @@ pub struct ContactSpec {
     /// Damping of the cecum cap against the tip's end face [N·s/m].
     #[serde(default = "default_cap_damping")]
     pub cap_damping: f64,
+    /// Normal law of the colon wall (see [`crate::contact::law`]); `linear` (the VES eq. 8
+    /// spring–damper) by default. The guide and the cecum cap stay linear.
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub law: NormalLaw,
+    /// Exponent n of the power laws K′ δⁿ (`hertz`, `kelvin_voigt`, `lankarani_nikravesh`);
+    /// `wall_stiffness` is then in N/m^(n+1) per metre of scope.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub exponent: Option<f64>,
+    /// Coefficient of restitution c_r of `lankarani_nikravesh`, in (0, 1].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub restitution: Option<f64>,
+    /// Width b of the transition band of `force_field` [m].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub band: Option<f64>,
+    /// Friction law: `coulomb` (μ_s while sticking, μ_d once sliding; default) or
+    /// `stick_slip` (the beam-element report's continuous law of the slip speed).
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub friction: FrictionLaw,
+    /// Threshold velocity v_th of `stick_slip` [m/s].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub threshold_velocity: Option<f64>,
 }
+
+/// Normal law of the colon wall, δ the penetration, δ̇ its rate (formulas in
+/// [`crate::contact::law`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NormalLaw {
+    /// K δ + D δ̇ (VES eq. 8).
+    #[default]
+    Linear,
+    /// K δⁿ, no damping.
+    Hertz,
+    /// K δⁿ + D δ̇.
+    KelvinVoigt,
+    /// K δⁿ (1 + 3(1 − c_r²)/4 · δ̇/δ̇⁻): hysteresis damping from a coefficient of restitution.
+    LankaraniNikravesh,
+    /// A transition band of width b (quadratic elastic, cubic damping term) continuing C¹
+    /// into a linear spring–damper.
+    ForceField,
+}
+
+impl NormalLaw {
+    /// The scenario name of the law.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            NormalLaw::Linear => "linear",
+            NormalLaw::Hertz => "hertz",
+            NormalLaw::KelvinVoigt => "kelvin_voigt",
+            NormalLaw::LankaraniNikravesh => "lankarani_nikravesh",
+            NormalLaw::ForceField => "force_field",
+        }
+    }
+}
+
+/// Friction law of the wall and the cap.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FrictionLaw {
+    /// Coulomb with μ_s (stick) and μ_d (sliding).
+    #[default]
+    Coulomb,
+    /// μ rises with the slip speed v as μ_s v/v_th up to v_th, falls linearly to μ_d at
+    /// 1.5 v_th and stays μ_d beyond.
+    StickSlip,
+}
+
+fn is_default<T: Default + PartialEq>(v: &T) -> bool {
+    *v == T::default()
+}
+
+/// Largest exponent of the power laws accepted (soft tissue is fitted with n ≈ 1–3).
+pub const MAX_LAW_EXPONENT: f64 = 4.0;
 
 /// 2e5 N/m² (2e4 N/m over a 10 cm link): stiff against the scope's bending, so the scope
 /// runs straight in the guide.
@@ -437,6 +510,82 @@ fn finite_vec(field: &str, v: &[f64; 3]) -> Result<(), ScenarioError> {
     Ok(())
 }
 
+impl ContactSpec {
+    /// The parameters of the normal and friction laws: each law's own parameters present and
+    /// in range, none that the chosen law does not use.
+    fn validate_laws(&self) -> Result<(), ScenarioError> {
+        let law = self.law;
+        let power = matches!(
+            law,
+            NormalLaw::Hertz | NormalLaw::KelvinVoigt | NormalLaw::LankaraniNikravesh
+        );
+        let needs = [
+            ("exponent", self.exponent, power),
+            (
+                "restitution",
+                self.restitution,
+                law == NormalLaw::LankaraniNikravesh,
+            ),
+            ("band", self.band, law == NormalLaw::ForceField),
+        ];
+        for (name, value, used) in needs {
+            let field = format!("contact.{name}");
+            match (value, used) {
+                (None, true) => {
+                    return Err(ScenarioError::Invalid {
+                        field,
+                        value: "missing".into(),
+                        allowed: format!("required by contact.law = \"{}\"", law.name()),
+                    })
+                }
+                (Some(v), false) => {
+                    return Err(ScenarioError::invalid(
+                        field,
+                        v,
+                        format!("not used by contact.law = \"{}\" (remove it)", law.name()),
+                    ))
+                }
+                _ => {}
+            }
+        }
+        if let Some(n) = self.exponent {
+            if !(n.is_finite() && n > 0.0 && n <= MAX_LAW_EXPONENT) {
+                return Err(ScenarioError::invalid(
+                    "contact.exponent",
+                    n,
+                    format!("a finite number in (0, {MAX_LAW_EXPONENT}]"),
+                ));
+            }
+        }
+        if let Some(c_r) = self.restitution {
+            if !(c_r.is_finite() && c_r > 0.0 && c_r <= 1.0) {
+                return Err(ScenarioError::invalid(
+                    "contact.restitution",
+                    c_r,
+                    "a coefficient of restitution in (0, 1]",
+                ));
+            }
+        }
+        if let Some(b) = self.band {
+            positive("contact.band", b)?;
+        }
+        match (self.friction, self.threshold_velocity) {
+            (FrictionLaw::StickSlip, None) => Err(ScenarioError::Invalid {
+                field: "contact.threshold_velocity".into(),
+                value: "missing".into(),
+                allowed: "required by contact.friction = \"stick_slip\"".into(),
+            }),
+            (FrictionLaw::StickSlip, Some(v)) => positive("contact.threshold_velocity", v),
+            (FrictionLaw::Coulomb, Some(v)) => Err(ScenarioError::invalid(
+                "contact.threshold_velocity",
+                v,
+                "not used by contact.friction = \"coulomb\" (remove it)",
+            )),
+            (FrictionLaw::Coulomb, None) => Ok(()),
+        }
+    }
+}
+
 impl Scenario {
     /// The analytic test bench: a uniform scope of `segments` segments and `length` with
     /// bending stiffness `ei`, fully inserted and clamped at the anus (motion-driven, depth =
@@ -490,6 +639,12 @@ impl Scenario {
                 guide_stiffness: 2e5,
                 cap_stiffness: 1000.0,
                 cap_damping: 1.0,
+                law: NormalLaw::Linear,
+                exponent: None,
+                restitution: None,
+                band: None,
+                friction: FrictionLaw::Coulomb,
+                threshold_velocity: None,
             },
             drive: DriveSpec {
                 mode: DriveMode::Motion,
@@ -639,6 +794,7 @@ impl Scenario {
                 format!("<= contact.mu_static ({})", ct.mu_static),
             ));
         }
+        ct.validate_laws()?;
         let d = &self.drive;
         d.insertion.validate("drive.insertion")?;
         d.roll.validate("drive.roll")?;

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::colon::Tube;
 use crate::conic::layout::{tdof, xdof};
 use crate::conic::{ConicProblem, ConicProgram, ConicSolver, Layout};
+use crate::contact::law::SlotMemory;
 use crate::contact::slots::{self, GeometryInputs, SlotGeom};
 use crate::drive;
 use crate::error::{ScenarioError, StepError};
@@ -73,6 +74,11 @@ pub struct State {
     /// Drive inputs of the last step (the start point of a halved-step retry).
     #[serde(default)]
     pub drive: DriveInputs,
+    /// What each contact slot remembers from the steps before (the approach speed of the
+    /// Lankarani–Nikravesh law, the normal force and slip speed of the stick–slip law);
+    /// empty in states saved before it existed (then every slot starts afresh).
+    #[serde(default)]
+    pub contact_memory: Vec<SlotMemory>,
 }
 
 impl State {
@@ -86,6 +92,7 @@ impl State {
         self.sliding.clone_from(&other.sliding);
         self.steps = other.steps;
         self.drive = other.drive;
+        self.contact_memory.clone_from(&other.contact_memory);
     }
 }
 
@@ -207,6 +214,7 @@ impl Simulation {
             sliding: vec![false; n_slots],
             steps: 0,
             drive: DriveInputs::default(),
+            contact_memory: vec![SlotMemory::default(); n_slots],
         };
         let ws = Workspace {
             chain: Chain::new(n),
@@ -274,7 +282,7 @@ impl Simulation {
     }
     /// Replaces the state (e.g. FMU state restore). The state must come from a simulation of
     /// the same scenario.
-    pub fn set_state(&mut self, s: State) -> Result<(), StepError> {
+    pub fn set_state(&mut self, mut s: State) -> Result<(), StepError> {
         if s.x.len() != self.state.x.len()
             || s.theta.len() != self.state.theta.len()
             || s.v.len() != self.state.v.len()
@@ -289,6 +297,9 @@ impl Simulation {
             || s.theta.iter().any(|t| !t.is_finite())
         {
             return Err(StepError::NonFiniteState { time: s.time });
+        }
+        if s.contact_memory.len() != s.sliding.len() {
+            s.contact_memory = vec![SlotMemory::default(); s.sliding.len()];
         }
         self.state = s;
         self.ws.slots_fresh = false;
@@ -420,6 +431,7 @@ impl Simulation {
             tangents: &self.ws.chain.tangents,
             x: &self.state.x,
             sliding: &self.state.sliding,
+            memory: &self.state.contact_memory,
         };
         slots::update_geometry(&inp, &mut self.state.proj_segment, &mut self.ws.slots);
     }

@@ -452,6 +452,10 @@ impl Simulation {
             };
             friction_power += -(gt1 * ut1 + gt2 * ut2) / h;
             let gap_end = g.gap + h * un;
+            if integrate {
+                let speed = (ut1 * ut1 + ut2 * ut2).sqrt();
+                self.state.contact_memory[sl].update(gap_end, un, active, gn / h, speed);
+            }
             if active {
                 wall_damp_power += g.law.damping_rate(g.gap) * un * un;
                 if g.gap < 0.0 && gap_end < 0.0 {

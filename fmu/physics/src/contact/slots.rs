@@ -28,7 +28,7 @@
 
 use crate::colon::Tube;
 use crate::conic::layout::{xdof, Layout, SlotKind, NONE};
-use crate::contact::law::SlotLaw;
+use crate::contact::law::{SlotLaw, SlotMemory};
 use crate::geometry::{perpendicular, V3};
 use crate::scenario::ContactSpec;
 use crate::scope::ScopeModel;
@@ -134,6 +134,8 @@ pub struct GeometryInputs<'a> {
     pub x: &'a [V3],
     /// Friction state of each slot (true = sliding).
     pub sliding: &'a [bool],
+    /// What each slot remembers from the steps before (approach speed, normal force, slip).
+    pub memory: &'a [SlotMemory],
 }
 
 /// Velocity of a slot's contact point (lever ratios of `g`) from generalized velocities `v`.
@@ -229,11 +231,17 @@ fn set_wall(
     g.kappa_c = kappa_c;
     g.inside = !Tube::in_guide(s);
     let (w, dw) = inp.tube.wall_weight(s);
-    g.law = SlotLaw::blended(inp.contact, inp.lengths[k], inp.sliding[sl], w);
+    let memory = &inp.memory[sl];
+    g.law = SlotLaw::blended(inp.contact, inp.lengths[k], inp.sliding[sl], w, memory, gap);
     g.blend_force = if gap < 0.0 && dw != 0.0 {
-        let dk_ds = SlotLaw::blend_slope(inp.contact, inp.lengths[k]) * dw;
         // ∇s ≈ the centreline tangent, projected off the normal.
-        t1 * (-0.5 * dk_ds * gap * gap)
+        if g.law.nonlinear.is_none() {
+            let dk_ds = SlotLaw::blend_slope(inp.contact, inp.lengths[k]) * dw;
+            t1 * (-0.5 * dk_ds * gap * gap)
+        } else {
+            let du_dw = SlotLaw::blend_potential_slope(inp.contact, inp.lengths[k], memory, gap);
+            t1 * (-du_dw * dw)
+        }
     } else {
         V3::zeros()
     };
@@ -292,7 +300,6 @@ pub fn update_geometry(inp: &GeometryInputs<'_>, proj_segment: &mut [usize], out
                 g.t2 = t_end.cross(&g.t1);
                 g.s = s_end;
                 g.inside = true;
-                g.law = SlotLaw::cap(inp.contact, inp.sliding[sl]);
                 let reach = tube.radius(s_end) + r + CAP_ACTIVE_MARGIN * r;
                 if s_tip > s_end - reach {
                     g.gap = (c_end - x).dot(&t_end) - r;
@@ -301,6 +308,7 @@ pub fn update_geometry(inp: &GeometryInputs<'_>, proj_segment: &mut [usize], out
                     g.gap = FAR_GAP;
                     g.live = false;
                 }
+                g.law = SlotLaw::cap(inp.contact, inp.sliding[sl], &inp.memory[sl], g.gap);
             }
         }
         if g.gap > FAR_GAP {
