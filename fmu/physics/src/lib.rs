@@ -66,7 +66,9 @@
 //! ([`contact::law`]). Friction is Coulomb with a static coefficient μ_s governing stick and
 //! a kinetic μ_d for the sliding force (eqs. 10–11): a contact that slid in the previous step
 //! uses μ_d, otherwise μ_s. In contact: the scope with the tube (guide, colon wall, cap); not
-//! in contact: the scope with itself.
+//! in contact: the scope with itself. The scenario may choose the second source document's
+//! laws instead: Hertz, Kelvin–Voigt, Lankarani–Nikravesh or the force field for the wall,
+//! the continuous stick–slip law for friction ([`contact::law`]).
 //!
 //! ## The conic program of one step (step h)
 //! ```text
@@ -79,6 +81,8 @@
 //!  q = −(M v⁻ + h f(x⁻))
 //!  R_n = 1 / (h K_i (h + τ_d)),  K_i = K_d ℓ_i, τ_d = D_d / K_d;   R_t = σ · J diag(H)⁻¹ Jᵀ
 //!  v̂_i = (−φ_i / (h + τ_d) − μ‖u_t‖, 0, 0),  φ_i the signed gap (Acary–Cadoux shift)
+//!  (a nonlinear wall law: R_n = 1/(h (k h + d)), v̂_n = A/(k h + d) of its tangent model;
+//!   stick–slip friction: R_t = v_th/(μ_s γ_n) — see [`contact::law`])
 //! ```
 //! The optimality conditions give γ = S y with y in the (self-dual) second-order cone, i.e.
 //! ‖γ_t‖ ≤ μ γ_n, and, in contact, γ_n = h (K_d (−φ_i − h u_n) − D_d u_n): the wall

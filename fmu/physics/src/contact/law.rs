@@ -61,8 +61,10 @@
 //! and before a contact begins (δ₀ ≤ 0: the affine model is then the spring of that
 //! stiffness through δ = 0). The model is exact at δ₁ = δ₀, so a quasi-static contact settles
 //! on the law itself; within a step it is the law's first-order expansion in δ, and its
-//! damping is evaluated at the start of the step. The step's numerical dissipation ½ h k u_n²
-//! and the damping power d u_n² are booked with the same k and d.
+//! damping is evaluated at the start of the step (the error grows with the penetration's
+//! change per step; `tests/contact_laws.rs` measures it against the closed forms). The
+//! step's numerical dissipation ½ h k u_n² and the damping power d u_n² are booked with the
+//! same k and d.
 //!
 //! ## Friction (`contact.friction`)
 //! `coulomb` (default; VES eqs. 10–11): μ_s while a contact sticks, μ_d once it slid in the
@@ -81,8 +83,9 @@
 //! compliance is R_t = v_th / (μ_s γ_ref), γ_ref = h F_n with F_n the slot's normal force of
 //! the previous step (the law's F_e(δ₀) when it had none). Inside the cone the friction
 //! impulse is then −u_t / R_t, a force μ_s F_n v / v_th, and the cone's edge is reached at
-//! v = v_th (μ_cone/μ_s · v_th). What is approximated: F_n of the previous step stands for
-//! this step's, and the falling branch lags by one step. R_t is never below the Coulomb
+//! v = v_th (at μ_cone/μ_s · v_th on the falling branch, beyond which the force stays
+//! μ_cone F_n). What is approximated: F_n of the previous step stands for this step's, and
+//! the falling branch lags by one step (a contact's first step uses μ_s). R_t is never below the Coulomb
 //! regularization (σ_reg times the Delassus estimate); a slot without any normal force yet
 //! uses the latter.
 
