@@ -499,7 +499,11 @@ fn every_law_with_its_parameters_is_accepted() {
         "law = \"force_field\"\nband = 0.001",
         "friction = \"stick_slip\"\nthreshold_velocity = 0.005",
     ] {
-        Scenario::from_toml_str(&with_contact(lines)).unwrap_or_else(|e| panic!("{lines}: {e}"));
+        let sc = Scenario::from_toml_str(&with_contact(lines))
+            .unwrap_or_else(|e| panic!("{lines}: {e}"));
+        // What `ves run` writes beside its results reads back as the same scenario.
+        let back = Scenario::from_toml_str(&sc.to_toml_string()).unwrap();
+        assert_eq!(back, sc, "{lines}");
     }
 }
 
