@@ -8,6 +8,7 @@ use crate::colon::Tube;
 use crate::colon_body::ColonBody;
 use crate::conic::layout::{tdof, xdof, ColonLayout, SlotKind, COLON_WINDOW};
 use crate::conic::{ConicProblem, ConicProgram, ConicSolver, Layout};
+use crate::contact::law::SlotMemory;
 use crate::contact::slots::{self, GeometryInputs, SlotGeom};
 use crate::drive;
 use crate::error::{ScenarioError, StepError};
@@ -81,6 +82,11 @@ pub struct State {
     /// sparsity pattern; see [`crate::conic::layout::ColonLayout`]).
     #[serde(default)]
     pub colon_window: Vec<usize>,
+    /// What each contact slot remembers from the steps before (the approach speed of the
+    /// Lankarani–Nikravesh law, the normal force and slip speed of the stick–slip law);
+    /// empty in states saved before it existed (then every slot starts afresh).
+    #[serde(default)]
+    pub contact_memory: Vec<SlotMemory>,
 }
 
 impl State {
@@ -96,6 +102,7 @@ impl State {
         self.drive = other.drive;
         self.y.clone_from(&other.y);
         self.colon_window.clone_from(&other.colon_window);
+        self.contact_memory.clone_from(&other.contact_memory);
     }
 }
 
@@ -249,6 +256,7 @@ impl Simulation {
             drive: DriveInputs::default(),
             y: body.as_ref().map(|b| b.rest.clone()).unwrap_or_default(),
             colon_window,
+            contact_memory: vec![SlotMemory::default(); n_slots],
         };
         let ws = Workspace {
             chain: Chain::new(n),
@@ -319,7 +327,7 @@ impl Simulation {
     }
     /// Replaces the state (e.g. FMU state restore). The state must come from a simulation of
     /// the same scenario.
-    pub fn set_state(&mut self, s: State) -> Result<(), StepError> {
+    pub fn set_state(&mut self, mut s: State) -> Result<(), StepError> {
         if s.x.len() != self.state.x.len()
             || s.y.len() != self.state.y.len()
             || s.colon_window.len() != self.state.colon_window.len()
@@ -339,6 +347,9 @@ impl Simulation {
             || s.theta.iter().any(|t| !t.is_finite())
         {
             return Err(StepError::NonFiniteState { time: s.time });
+        }
+        if s.contact_memory.len() != s.sliding.len() {
+            s.contact_memory = vec![SlotMemory::default(); s.sliding.len()];
         }
         self.state = s;
         self.ws.slots_fresh = false;
@@ -487,6 +498,7 @@ impl Simulation {
             x: &self.state.x,
             sliding: &self.state.sliding,
             body: self.body.as_ref(),
+            memory: &self.state.contact_memory,
         };
         slots::update_geometry(&inp, &mut self.state.proj_segment, &mut self.ws.slots);
         if self.body.is_some() && self.assign_windows() {
