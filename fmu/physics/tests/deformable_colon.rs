@@ -2,7 +2,9 @@
 //! the rigid limit, and the momentum balance between scope and colon.
 
 use ves_physics::geometry::V3;
-use ves_physics::scenario::{AnchorSpec, CentrelineSpec, ColonBodySpec, TetherSpec};
+use ves_physics::scenario::{
+    AnchorSpec, CentrelineSpec, ColonBodySpec, FrictionLaw, NormalLaw, TetherSpec,
+};
 use ves_physics::{Scenario, ScenarioError, Schedule, Simulation};
 
 fn anchor_node(i: usize) -> AnchorSpec {
@@ -199,7 +201,8 @@ fn colon_tethered_stiffly_everywhere_reproduces_the_rigid_colon() {
 /// from the colon wall (from the impulses, scope side) plus what the colon's own equations
 /// require from contact at its free nodes ((H v + q)/h, independent of the impulses' read-back)
 /// plus what the anchors carry, sums to zero, to the solver's tolerance (1e-6 of the force
-/// scale), in a soft colon on mesenteric tethers that visibly moves.
+/// scale), in a soft colon on mesenteric tethers that visibly moves — with the linear wall law
+/// and Coulomb friction, and with the Hertz law (n = 1.5) and stick–slip friction.
 #[test]
 fn contact_forces_on_scope_and_colon_balance_at_every_step() {
     let s_end = 0.08 + 0.06 * std::f64::consts::FRAC_PI_2 + 0.25;
@@ -211,39 +214,55 @@ fn contact_forces_on_scope_and_colon_balance_at_every_step() {
         s_to: Some(0.04),
     });
     b.tethers.push(tether_range(0.04, s_end, 200.0, 1.0));
-    let sc = bend(Some(b));
-    let mut sim = Simulation::new(&sc).unwrap();
-    let fixed = sim.colon_body().unwrap().fixed.clone();
-    let mut worst = 0.0f64;
-    let mut moved = 0.0f64;
-    let mut peak_force = 0.0f64;
-    for _ in 0..800 {
-        let o = sim.step_scripted(sc.internal_step).unwrap();
-        let mut sum = o.colon_force;
-        let mut scale = o.colon_force.norm();
-        for (i, fx) in fixed.iter().enumerate() {
-            let f = if *fx {
-                o.colon_contact_force[i]
-            } else {
-                o.colon_balance_force[i]
-            };
-            sum += f;
-            scale = scale.max(f.norm());
+    let linear = bend(Some(b));
+    let mut hertz = linear.clone();
+    hertz.contact.law = NormalLaw::Hertz;
+    hertz.contact.exponent = Some(1.5);
+    // K′ δ^1.5 equal to the linear law's K′ δ at δ = 1 mm.
+    hertz.contact.wall_stiffness = linear.contact.wall_stiffness / 1e-3f64.sqrt();
+    hertz.contact.wall_damping = 0.0;
+    hertz.contact.friction = FrictionLaw::StickSlip;
+    hertz.contact.threshold_velocity = Some(0.01);
+    for (name, sc) in [
+        ("linear, Coulomb", &linear),
+        ("Hertz 1.5, stick-slip", &hertz),
+    ] {
+        let mut sim = Simulation::new(sc).unwrap();
+        let fixed = sim.colon_body().unwrap().fixed.clone();
+        let mut worst = 0.0f64;
+        let mut moved = 0.0f64;
+        let mut peak_force = 0.0f64;
+        for _ in 0..800 {
+            let o = sim.step_scripted(sc.internal_step).unwrap();
+            let mut sum = o.colon_force;
+            let mut scale = o.colon_force.norm();
+            for (i, fx) in fixed.iter().enumerate() {
+                let f = if *fx {
+                    o.colon_contact_force[i]
+                } else {
+                    o.colon_balance_force[i]
+                };
+                sum += f;
+                scale = scale.max(f.norm());
+            }
+            peak_force = peak_force.max(o.colon_force.norm());
+            if scale > 1e-3 {
+                worst = worst.max(sum.norm() / scale);
+            }
+            moved = moved.max(o.max_tether_stretch);
         }
-        peak_force = peak_force.max(o.colon_force.norm());
-        if scale > 1e-3 {
-            worst = worst.max(sum.norm() / scale);
-        }
-        moved = moved.max(o.max_tether_stretch);
+        eprintln!(
+            "momentum ({name}): worst |Σ F| / scale = {worst:.2e}, peak colon force \
+             {peak_force:.3} N, largest tether stretch {moved:.2e} m, {} relayouts",
+            sim.stats().relayouts
+        );
+        assert!(
+            peak_force > 0.05,
+            "{name}: the scope must press on the colon"
+        );
+        assert!(moved > 1e-4, "{name}: the colon must move");
+        assert!(worst < 1e-6, "{name}: {worst}");
     }
-    eprintln!(
-        "momentum: worst |Σ F| / scale = {worst:.2e}, peak colon force {peak_force:.3} N, \
-         largest tether stretch {moved:.2e} m, {} relayouts",
-        sim.stats().relayouts
-    );
-    assert!(peak_force > 0.05, "the scope must press on the colon");
-    assert!(moved > 1e-4, "the colon must move");
-    assert!(worst < 1e-6, "{worst}");
 }
 
 fn expect_field(sc: &Scenario, field: &str) {
