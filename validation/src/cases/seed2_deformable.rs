@@ -168,7 +168,7 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutput> {
                     tr.series(|f| f.handle_force),
                     PALETTE[0],
                 ))
-                .with(Series::line(
+                .with(Series::dashed(
                     "colon reactive force (axial)",
                     tr.series(|f| f.colon_axial_force),
                     PALETTE[1],
