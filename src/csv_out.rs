@@ -1,4 +1,9 @@
 //! CSV output of step results, by column group (`output.fields` of the scenario).
+//!
+//! The `colon` group (a deformable colon, `[colon.body]`, only): the colon node positions
+//! `colon_node_{i}_x/y/z` [m] (node 0 at the anus), [`MAX_TETHER_STRETCH`] [m] (the largest
+//! displacement of a tethered node from rest: the mesentery's stretch) and
+//! [`COLON_ELASTIC_ENERGY`] [J] (axial, bending and tethers).
 
 use std::io::Write;
 
@@ -7,19 +12,36 @@ use ves_live::capture::node_contact_states;
 use ves_live::columns;
 use ves_physics::StepOutputs;
 
+/// Output group of the deformable colon.
+pub const COLON: &str = "colon";
+/// Column of the largest tether stretch [m] (`colon` group).
+pub const MAX_TETHER_STRETCH: &str = "max_tether_stretch";
+/// Column of the colon body's elastic energy [J] (`colon` group).
+pub const COLON_ELASTIC_ENERGY: &str = "colon_elastic_energy";
+
+/// `colon_node_{i}_x`, `colon_node_{i}_y`, `colon_node_{i}_z` [m].
+#[must_use]
+pub fn colon_node(i: usize) -> [String; 3] {
+    ["x", "y", "z"].map(|c| format!("colon_node_{i}_{c}"))
+}
+
 /// Writes [`StepOutputs`] rows with the selected column groups.
 pub struct CsvWriter<W: Write> {
     w: W,
     fields: Vec<String>,
     n_nodes: usize,
+    n_colon_nodes: usize,
 }
 
 impl<W: Write> CsvWriter<W> {
-    pub fn new(w: W, fields: &[String], n_nodes: usize) -> Self {
+    /// A writer of the groups `fields` for a scope of `n_nodes` nodes and a colon body of
+    /// `n_colon_nodes` nodes (0: a rigid colon, which has no `colon` group).
+    pub fn new(w: W, fields: &[String], n_nodes: usize, n_colon_nodes: usize) -> Self {
         CsvWriter {
             w,
             fields: fields.to_vec(),
             n_nodes,
+            n_colon_nodes,
         }
     }
 
@@ -100,6 +122,12 @@ impl<W: Write> CsvWriter<W> {
                 c.extend(columns::contact_vector(i));
             }
         }
+        if self.has(COLON) {
+            for i in 0..self.n_colon_nodes {
+                c.extend(colon_node(i));
+            }
+            c.extend([MAX_TETHER_STRETCH, COLON_ELASTIC_ENERGY].map(String::from));
+        }
         c
     }
 
@@ -169,6 +197,13 @@ impl<W: Write> CsvWriter<W> {
                 let f = o.node_contact_force.get(i).copied().unwrap_or_default();
                 v.extend([f.x, f.y, f.z, f64::from(*st)]);
             }
+        }
+        if self.has(COLON) {
+            for i in 0..self.n_colon_nodes {
+                let p = o.colon_nodes.get(i).copied().unwrap_or_default();
+                v.extend([p.x, p.y, p.z]);
+            }
+            v.extend([o.max_tether_stretch, o.colon_elastic_energy]);
         }
         let s: Vec<String> = v.iter().map(|x| format!("{x:.9e}")).collect();
         writeln!(self.w, "{}", s.join(","))?;

@@ -12,7 +12,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use ves_live::Publisher;
 use ves_physics::{Runner, Scenario};
 
-use crate::csv_out::CsvWriter;
+use crate::csv_out::{self, CsvWriter};
 use crate::run_plot::Recorder;
 use crate::run_stats::{RunStats, TipArc};
 
@@ -23,9 +23,25 @@ pub fn load_scenario(path: Option<&Path>) -> Result<Scenario> {
         Some(p) => {
             let text = std::fs::read_to_string(p)
                 .with_context(|| format!("cannot read scenario {}", p.display()))?;
-            Scenario::from_toml_str(&text).with_context(|| format!("in scenario {}", p.display()))
+            let s = Scenario::from_toml_str(&text)
+                .with_context(|| format!("in scenario {}", p.display()))?;
+            check_output_groups(&s).with_context(|| format!("in scenario {}", p.display()))?;
+            Ok(s)
         }
     }
+}
+
+/// Output groups that need something the scenario does not have: `colon` needs a deformable
+/// colon.
+fn check_output_groups(s: &Scenario) -> Result<()> {
+    if s.colon.body.is_none() && s.output.fields.iter().any(|f| f == csv_out::COLON) {
+        bail!(
+            "invalid value for `output.fields`: \"{}\" (allowed: only with a deformable colon, \
+             [colon.body]; this scenario's colon is rigid)",
+            csv_out::COLON
+        );
+    }
+    Ok(())
 }
 
 /// Where the picture of a run goes: beside the CSV, same name, `.png`.
@@ -81,7 +97,13 @@ pub fn run(
         None => None,
     };
     let file = File::create(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let mut csv = CsvWriter::new(BufWriter::new(file), &scenario.output.fields, n_nodes);
+    let n_colon_nodes = runner.sim.colon_body().map_or(0, |b| b.n_nodes());
+    let mut csv = CsvWriter::new(
+        BufWriter::new(file),
+        &scenario.output.fields,
+        n_nodes,
+        n_colon_nodes,
+    );
     csv.header()?;
     // The scenario beside the results: the monitor (`ves view RUN.csv`) takes the colon
     // geometry from it, and it documents the run.
@@ -176,6 +198,9 @@ pub fn run(
         s.steps, scenario.internal_step, s.sim_time
     )?;
     stats.write_physics(&mut o, n_nodes)?;
+    if n_colon_nodes > 0 {
+        stats.write_colon(&mut o, n_colon_nodes, runner.sim.stats().relayouts)?;
+    }
     writeln!(
         o,
         "solver        {:.1} iterations/step, {} almost-solved, {} halved retries (solver), {} energy retries, {} accepted steps that gained energy",

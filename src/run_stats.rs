@@ -5,6 +5,8 @@
 //! and twist are prescribed and the colon's reactive force, the insertion reached and where
 //! the tip got to are the results; motion-driven, insertion and roll are prescribed and the
 //! handle force and torque are the results. Contacts and wall forces are results in both.
+//! A deformable colon (`[colon.body]`) adds how far its mesentery stretched, its elastic
+//! energy and how often the contact program's sparsity pattern was rebuilt.
 
 use std::io::Write;
 
@@ -126,6 +128,11 @@ pub struct RunStats {
     /// [m] and roll [rad] (motion mode).
     pub input_a: Range,
     pub input_b: Range,
+    /// Deformable colon: largest tether (mesentery) stretch [m] and when, the stretch at the
+    /// end, and the largest elastic energy of the colon body [J] and when.
+    pub tether_stretch_peak: Peak,
+    pub tether_stretch_end: f64,
+    pub colon_energy_peak: Peak,
 }
 
 impl RunStats {
@@ -161,6 +168,15 @@ impl RunStats {
             wall_force_at: None,
             input_a: Range::default(),
             input_b: Range::default(),
+            tether_stretch_peak: Peak {
+                value: o.max_tether_stretch,
+                time: o.time,
+            },
+            tether_stretch_end: o.max_tether_stretch,
+            colon_energy_peak: Peak {
+                value: o.colon_elastic_energy,
+                time: o.time,
+            },
         };
         s.add_inputs(inp);
         s
@@ -208,6 +224,9 @@ impl RunStats {
                 .max_by(|a, b| a.0.total_cmp(&b.0))
                 .map(|(_, c)| (c.node, c.s));
         }
+        self.tether_stretch_peak.max(o.max_tether_stretch, t);
+        self.tether_stretch_end = o.max_tether_stretch;
+        self.colon_energy_peak.max(o.colon_elastic_energy, t);
         self.add_inputs(inp);
     }
 
@@ -314,6 +333,27 @@ impl RunStats {
             writeln!(o, "wall force    none (the scope never touched the wall)")?;
         }
         Ok(())
+    }
+
+    /// Writes the deformable colon's part of the summary (a colon body of `n_colon_nodes`
+    /// nodes; `relayouts` rebuilds of the program's sparsity pattern).
+    pub fn write_colon(
+        &self,
+        o: &mut impl Write,
+        n_colon_nodes: usize,
+        relayouts: u64,
+    ) -> std::io::Result<()> {
+        writeln!(
+            o,
+            "colon body    {n_colon_nodes} nodes; largest tether stretch {:.2} mm at t = {:.2} s \
+             ({:.2} mm at the end), elastic energy up to {:.3e} J at t = {:.2} s; {relayouts} \
+             relayouts",
+            1e3 * self.tether_stretch_peak.value,
+            self.tether_stretch_peak.time,
+            1e3 * self.tether_stretch_end,
+            self.colon_energy_peak.value,
+            self.colon_energy_peak.time,
+        )
     }
 }
 
@@ -471,5 +511,27 @@ mod tests {
             assert!(s.contains("up to 1 loaded at once"), "{s}");
             assert!(s.contains("largest 0.2000 N at t = 0.10 s, on node 3 at s = 0.200 m"));
         }
+    }
+
+    #[test]
+    fn colon_summary_reports_the_largest_stretch_and_the_relayouts() {
+        let inp = DriveInputs::default();
+        let colon = |t: f64, stretch: f64, energy: f64| StepOutputs {
+            max_tether_stretch: stretch,
+            colon_elastic_energy: energy,
+            ..out(t, 0.0, 0.0, 0.05, 0, 0.0)
+        };
+        let mut s = RunStats::new(DriveMode::Motion, &colon(0.0, 0.0, 0.0), 0.0, &inp);
+        for (t, st, e) in [(0.1, 0.002, 1e-4), (0.2, 0.0045, 3e-4), (0.3, 0.003, 2e-4)] {
+            s.record(&colon(t, st, e), 0.0, &inp);
+        }
+        let mut b = Vec::new();
+        s.write_colon(&mut b, 35, 7).unwrap();
+        let text = String::from_utf8(b).unwrap();
+        assert_eq!(
+            text.trim_end(),
+            "colon body    35 nodes; largest tether stretch 4.50 mm at t = 0.20 s (3.00 mm at \
+             the end), elastic energy up to 3.000e-4 J at t = 0.20 s; 7 relayouts"
+        );
     }
 }

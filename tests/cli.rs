@@ -610,3 +610,83 @@ fn bridge_lockstep_streams_the_endoscope_through_the_fmu() {
     assert_eq!((st.producers, st.rejected), (1, 0), "{st:?}");
     assert!(st.frames_in >= 1, "{st:?}");
 }
+
+/// The shipped deformable example (`fmu/endoscope/resources/deformable_bend.toml`, its first
+/// 7 s, every step written): the CSV's `colon` group has the colon node positions, the largest tether stretch and
+/// the colon's elastic energy; the stretch column is the largest displacement of a tethered
+/// node recomputed from the position columns, and the summary's colon line reports its peak
+/// and the relayouts.
+#[test]
+fn deformable_colon_run_writes_the_colon_group_and_reports_the_stretch() {
+    let text = every_step(
+        &std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/fmu/endoscope/resources/deformable_bend.toml"
+        ))
+        .unwrap(),
+    )
+    .replace("duration = 10.0", "duration = 7.0");
+    assert!(text.contains("duration = 7.0"), "example layout changed");
+    let sc = ves_physics::Scenario::from_toml_str(&text).unwrap();
+    let sim = ves_physics::Simulation::new(&sc).unwrap();
+    let body = sim.colon_body().unwrap();
+    let m = body.n_nodes();
+    let (stdout, header, rows, _) = run_scenario(&text, "deformable", &["--no-plot"]);
+    assert!(stdout.contains(&format!("colon body    {m} nodes; largest tether stretch")));
+    assert!(stdout.contains("relayouts"), "{stdout}");
+    let x0 = header.iter().position(|h| h == "colon_node_0_x").unwrap();
+    assert_eq!(header[x0 + 3 * m], "max_tether_stretch");
+    assert_eq!(header[x0 + 3 * m + 1], "colon_elastic_energy");
+    let mut peak = 0.0f64;
+    for r in &rows {
+        let stretch = (0..m)
+            .filter(|&i| body.tether_k[i] > 0.0)
+            .map(|i| {
+                let y = ves_physics::geometry::V3::new(
+                    r[x0 + 3 * i],
+                    r[x0 + 3 * i + 1],
+                    r[x0 + 3 * i + 2],
+                );
+                (y - body.rest[i]).norm()
+            })
+            .fold(0.0, f64::max);
+        // The CSV has 10 significant digits.
+        assert!(
+            (stretch - r[x0 + 3 * m]).abs() <= 1e-9,
+            "{stretch} vs {}",
+            r[x0 + 3 * m]
+        );
+        peak = peak.max(r[x0 + 3 * m]);
+    }
+    assert!(
+        peak > 1e-3,
+        "the mesentery stretches by more than 1 mm: {peak}"
+    );
+    let reported = number_after(&stdout, "largest tether stretch");
+    assert!(
+        (reported - 1e3 * peak).abs() <= 0.0051,
+        "summary {reported} mm vs CSV peak {peak} m"
+    );
+}
+
+#[test]
+fn colon_output_group_needs_a_deformable_colon() {
+    let text = ves_physics::scenario::DEFAULT_SCENARIO_TOML
+        .replace("fields = [\"handle\",", "fields = [\"colon\", \"handle\",");
+    assert!(text.contains("\"colon\", \"handle\""));
+    let scen = tmp("rigid_colon_group.toml");
+    std::fs::write(&scen, text).unwrap();
+    let csv = tmp("rigid_colon_group.csv");
+    for out in [
+        ves().args(["scenario", "check"]).arg(&scen).output(),
+        ves().arg("run").arg(&scen).arg("--out").arg(&csv).output(),
+    ] {
+        let out = out.unwrap();
+        assert!(!out.status.success());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("output.fields") && err.contains("[colon.body]"),
+            "{err}"
+        );
+    }
+}

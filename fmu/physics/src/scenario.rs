@@ -442,7 +442,8 @@ impl Default for OutputSpec {
     }
 }
 
-/// Known output groups.
+/// Known output groups (`colon`: the deformable colon's node positions, largest tether
+/// stretch and elastic energy; only with `[colon.body]`).
 pub const OUTPUT_GROUPS: &[&str] = &[
     "handle",
     "wrench",
@@ -452,6 +453,7 @@ pub const OUTPUT_GROUPS: &[&str] = &[
     "contacts",
     "nodes",
     "contact_vectors",
+    "colon",
 ];
 
 /// Fields of earlier scenario versions whose meaning moved, with what replaces them.
