@@ -9,8 +9,10 @@ use ves_fmi_export::{
     Category, EventInfo, FmuKind, FmuModel, InstantiateContext, Logger, ModelError, StepEvent,
     StepResult, Table,
 };
+use ves_physics::scenario::ColonBodySpec;
 use ves_physics::{
-    DriveInputs, DriveMode, ModelMode, Scenario, Simulation, State, StepError, StepOutputs,
+    DriveInputs, DriveMode, ModelMode, Scenario, ScenarioError, Simulation, State, StepError,
+    StepOutputs,
 };
 
 use crate::live::LiveLink;
@@ -20,7 +22,7 @@ use crate::vars::{self, vr, DiscreteOutput, Variant, MAX_BAKED_NODES};
 /// Magic and version of the model part of a serialized FMU state (the export layer wraps it
 /// in its own `VESF` header with the GUID). Bump the version whenever [`Snapshot`] changes.
 pub const STATE_MAGIC: [u8; 4] = *b"VESE";
-pub const STATE_VERSION: u32 = 2;
+pub const STATE_VERSION: u32 = 3;
 
 /// Parameters as set by the importer (`None` = not set: the loaded scenario's value applies)
 /// plus the loaded scenario.
@@ -37,6 +39,10 @@ pub struct Config {
     pub wall_damping: Option<f64>,
     pub internal_step: Option<f64>,
     pub use_scenario_program: bool,
+    /// Overrides of the deformable colon's constants (`[colon.body]`), in [`ColonParam`]
+    /// order: EI, EA, tether stiffness scale, drag.
+    #[serde(default)]
+    pub colon: [Option<f64>; 4],
 }
 
 impl Config {
@@ -51,6 +57,7 @@ impl Config {
             wall_damping: None,
             internal_step: None,
             use_scenario_program: false,
+            colon: [None; 4],
         }
     }
 
@@ -78,7 +85,80 @@ impl Config {
         c.wall_damping = self.wall_damping.unwrap_or(c.wall_damping);
         s.internal_step = self.h();
         s.duration = s.duration.max(s.internal_step);
+        if let Some(b) = &mut s.colon.body {
+            let [ei, ea, scale, drag] = self.colon;
+            b.bending_stiffness = ei.unwrap_or(b.bending_stiffness);
+            b.axial_stiffness = ea.unwrap_or(b.axial_stiffness);
+            b.drag = drag.unwrap_or(b.drag);
+            if let Some(k) = scale {
+                for t in &mut b.tethers {
+                    t.stiffness = t.stiffness.map(|v| v * k);
+                    t.stiffness_per_length = t.stiffness_per_length.map(|v| v * k);
+                }
+            }
+        }
         s
+    }
+
+    /// The colon parameters the importer set, by name.
+    fn colon_overrides(&self) -> impl Iterator<Item = &'static str> + '_ {
+        ColonParam::ALL
+            .iter()
+            .filter(|p| self.colon[**p as usize].is_some())
+            .map(|p| p.name())
+    }
+}
+
+/// A constant of the deformable colon (`[colon.body]`) the table exposes as a parameter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ColonParam {
+    /// `colon_bending_stiffness`: EI [N·m²] (> 0).
+    BendingStiffness = 0,
+    /// `colon_axial_stiffness`: EA [N] (> 0).
+    AxialStiffness = 1,
+    /// `colon_tether_scale`: factor on every tether's stiffness (≥ 0; dampings unchanged).
+    TetherScale = 2,
+    /// `colon_drag`: drag of the surroundings per unit length [N·s/m²] (≥ 0; > 0 in
+    /// quasi-static mode).
+    Drag = 3,
+}
+
+impl ColonParam {
+    pub const ALL: [ColonParam; 4] = [
+        ColonParam::BendingStiffness,
+        ColonParam::AxialStiffness,
+        ColonParam::TetherScale,
+        ColonParam::Drag,
+    ];
+
+    /// The FMU variable's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            ColonParam::BendingStiffness => "colon_bending_stiffness",
+            ColonParam::AxialStiffness => "colon_axial_stiffness",
+            ColonParam::TetherScale => "colon_tether_scale",
+            ColonParam::Drag => "colon_drag",
+        }
+    }
+
+    /// The scenario field it overrides.
+    pub fn field(self) -> &'static str {
+        match self {
+            ColonParam::BendingStiffness => "colon.body.bending_stiffness",
+            ColonParam::AxialStiffness => "colon.body.axial_stiffness",
+            ColonParam::TetherScale => "colon.body.tethers",
+            ColonParam::Drag => "colon.body.drag",
+        }
+    }
+
+    /// Its value in `body` (the tether scale of a scenario is 1).
+    pub fn of(self, body: &ColonBodySpec) -> f64 {
+        match self {
+            ColonParam::BendingStiffness => body.bending_stiffness,
+            ColonParam::AxialStiffness => body.axial_stiffness,
+            ColonParam::TetherScale => 1.0,
+            ColonParam::Drag => body.drag,
+        }
     }
 }
 
@@ -103,6 +183,9 @@ struct Run {
     me_dx: Vec<f64>,
     /// Scratch in physics state layout.
     scratch: Vec<f64>,
+    /// `colon_relayouts` = this + the simulation's own count (restoring an FMU state puts the
+    /// snapshot's count back).
+    relayouts_offset: i64,
 }
 
 /// Snapshot of the model for `fmi2GetFMUstate` (plain data, serde-serializable).
@@ -168,6 +251,9 @@ pub struct RunSnapshot {
     pub out: StepOutputs,
     pub t_start: f64,
     pub k: u64,
+    /// The `colon_relayouts` output at the snapshot.
+    #[serde(default)]
+    pub colon_relayouts: u64,
 }
 
 /// The `VesEndoscope` model.
@@ -254,6 +340,7 @@ impl Endoscope {
                      use co-simulation",
                 ));
             }
+            self.check_colon(&sc)?;
             if self.kind == FmuKind::ModelExchange && sc.colon.body.is_some() {
                 return Err(ModelError::error(
                     "model exchange with a deformable colon ([colon.body]) is not supported: \
@@ -261,8 +348,7 @@ impl Endoscope {
                      declare; use co-simulation",
                 ));
             }
-            let mut sim =
-                Simulation::new(&sc).map_err(|e| ModelError::error(format!("scenario: {e}")))?;
+            let mut sim = Simulation::new(&sc).map_err(|e| self.scenario_error(&e))?;
             sim.set_time(self.start_time);
             // Inputs the importer did not set take the scenario's values at the start time.
             let init = vars::initial_inputs(&self.cfg.base, self.start_time);
@@ -279,6 +365,7 @@ impl Endoscope {
                 me_valid: false,
                 me_dx: vec![0.0; n_phys],
                 scratch: vec![0.0; n_phys],
+                relayouts_offset: 0,
             });
             if self.log.enabled(Category::Events) {
                 self.log.event(&format!(
@@ -294,6 +381,47 @@ impl Endoscope {
 
     fn invalidate_run(&mut self) {
         self.run = None;
+    }
+
+    /// The colon parameters act only on a deformable colon, and the table provides for a
+    /// limited number of colon nodes.
+    fn check_colon(&self, sc: &Scenario) -> Result<(), ModelError> {
+        let max = self.variant.layout.colon_nodes;
+        match &sc.colon.body {
+            None => {
+                let set: Vec<&str> = self.cfg.colon_overrides().collect();
+                if !set.is_empty() {
+                    return Err(ModelError::error(format!(
+                        "parameter {} set, but the loaded scenario's colon is rigid (no \
+                         [colon.body]): the colon parameters act only on a deformable colon",
+                        set.join(", ")
+                    )));
+                }
+            }
+            Some(b) if b.elements + 1 > max => {
+                return Err(ModelError::error(format!(
+                    "scenario's deformable colon has {} nodes; this FMU's variable table \
+                     provides for at most {max} colon nodes (a scenario-exact FMU, `ves fmu \
+                     build --scenario FILE`, declares exactly the scenario's)",
+                    b.elements + 1
+                )));
+            }
+            Some(_) => {}
+        }
+        Ok(())
+    }
+
+    /// A scenario error of the effective scenario, naming the FMU parameter that set the
+    /// offending value (if one did).
+    fn scenario_error(&self, e: &ScenarioError) -> ModelError {
+        let by = match e {
+            ScenarioError::Invalid { field, .. } => ColonParam::ALL
+                .iter()
+                .find(|p| self.cfg.colon[**p as usize].is_some() && field.starts_with(p.field()))
+                .map(|p| format!(" (set by the parameter {})", p.name())),
+            ScenarioError::Parse(_) => None,
+        };
+        ModelError::error(format!("scenario: {e}{}", by.unwrap_or_default()))
     }
 
     fn invalidate_me(&mut self) {
@@ -500,6 +628,50 @@ impl Endoscope {
             self.invalidate_run();
         }
         Ok(())
+    }
+
+    /// A colon parameter: as set, else the loaded scenario's, else (rigid colon) the table's
+    /// start value.
+    pub(crate) fn colon_param(&self, p: ColonParam) -> f64 {
+        self.cfg.colon[p as usize].unwrap_or_else(|| match &self.cfg.base.colon.body {
+            Some(b) => p.of(b),
+            None => vars::colon_start(&self.variant.layout).map_or(0.0, |b| p.of(&b)),
+        })
+    }
+
+    /// Sets a colon parameter (fixed: the colon body is built with the simulation).
+    pub(crate) fn set_colon_param(&mut self, p: ColonParam, v: f64) -> Result<(), ModelError> {
+        let positive = matches!(p, ColonParam::BendingStiffness | ColonParam::AxialStiffness);
+        if positive && v <= 0.0 {
+            return Err(ModelError::error(format!(
+                "{} = {v}: must be > 0 ({})",
+                p.name(),
+                p.field()
+            )));
+        }
+        set_opt(&mut self.cfg.colon[p as usize], v);
+        self.invalidate_run();
+        Ok(())
+    }
+
+    /// Number of colon body nodes of the loaded scenario (0: a rigid colon).
+    pub(crate) fn colon_nodes(&self) -> usize {
+        self.cfg
+            .base
+            .colon
+            .body
+            .as_ref()
+            .map_or(0, |b| b.elements + 1)
+    }
+
+    /// Rebuilds of the contact program's sparsity pattern since the start (the deformable
+    /// colon's contact windows moved along the colon).
+    pub(crate) fn colon_relayouts(&mut self) -> Result<i32, ModelError> {
+        let run = self.ensure_run()?;
+        let n = run.relayouts_offset + run.sim.stats().relayouts as i64;
+        i32::try_from(n.max(0)).map_err(|_| {
+            ModelError::error(format!("colon_relayouts = {n} does not fit an FMI Integer"))
+        })
     }
 
     pub(crate) fn set_internal_step(&mut self, h: f64) {
@@ -826,6 +998,8 @@ impl FmuModel for Endoscope {
                 out: r.out.clone(),
                 t_start: r.grid.t_start,
                 k: r.grid.k,
+                colon_relayouts: (r.relayouts_offset + r.sim.stats().relayouts as i64).max(0)
+                    as u64,
             }),
         }
     }
@@ -851,6 +1025,9 @@ impl FmuModel for Endoscope {
                     run.sim
                         .set_state(rs.state.clone())
                         .map_err(|e| ModelError::error(format!("FMU state: {e}")))?;
+                    // Restoring may rebuild the program's pattern: the count is the snapshot's.
+                    run.relayouts_offset =
+                        rs.colon_relayouts as i64 - run.sim.stats().relayouts as i64;
                 }
             }
         }

@@ -36,7 +36,23 @@ pub const EXAMPLE_SCENARIOS: &[(&str, &str)] = &[
         "roll_and_angulation.toml",
         include_str!("../resources/roll_and_angulation.toml"),
     ),
+    (
+        DEFORMABLE_EXAMPLE,
+        include_str!("../resources/deformable_bend.toml"),
+    ),
 ];
+
+/// The shipped example with a deformable colon (`[colon.body]`; co-simulation only).
+pub const DEFORMABLE_EXAMPLE: &str = "deformable_bend.toml";
+
+/// The text of the shipped example scenario `name` (see [`EXAMPLE_SCENARIOS`]).
+#[must_use]
+pub fn example_scenario(name: &str) -> Option<&'static str> {
+    EXAMPLE_SCENARIOS
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, t)| *t)
+}
 
 /// File name of the reference result inside `documentation/`.
 pub const REFERENCE_CSV: &str = "VesEndoscope_ref.csv";

@@ -8,15 +8,25 @@
 //! |------------------|------------------------------------------------------------------|
 //! | 0–5              | inputs `insertion_depth` … `tip_angulation_lr`                    |
 //! | 10–14            | parameters `mu_static` … `internal_step`                          |
+//! | 15–18            | colon parameters `colon_bending_stiffness` … `colon_drag`         |
 //! | 20–49            | scalar outputs (handle, pose, contact force, energies)            |
+//! | 50–51            | colon outputs `max_tether_stretch`, `colon_elastic_energy`        |
 //! | 100 … 100+N−1    | `contact_force[1..N]`                                             |
 //! | 1000 …           | continuous states `node_position[i,c]` (3N), `segment_roll[j]` (N−1) |
 //! | 2000 …           | their derivatives                                                 |
+//! | 3000 … 3000+3M−1 | outputs `colon_node_position[i,c]` (M colon nodes)                |
 //!
 //! Integer: 0 `drive_mode`, 1 `node_count` (calculated parameter), outputs 2
 //! `contact_count`, 3 `solver_iterations`, 4 `solver_status`, 5 `halved_retries`, 6
-//! `energy_retries`, 7 `energy_gain_steps`. Boolean: 0
-//! `use_scenario_program`. String: 0 `scenario` (generic FMU only), 1 `live_address`.
+//! `energy_retries`, 7 `energy_gain_steps`, 8 `colon_relayouts`, 9 `colon_node_count`
+//! (calculated parameter). Boolean: 0 `use_scenario_program`. String: 0 `scenario` (generic
+//! FMU only), 1 `live_address`.
+//!
+//! The deformable colon (`[colon.body]`, co-simulation only): the parameters override the
+//! loaded scenario's colon body (set on a scenario with a rigid colon they are an error at
+//! initialization naming them); the outputs read 0 for a rigid colon. The generic table
+//! declares [`MAX_COLON_NODES`] colon nodes (padding reads 0); a scenario-exact FMU exactly
+//! its scenario's colon nodes, and no colon rows at all when its colon is rigid.
 //!
 //! Two layouts ([`Layout`]):
 //! - the **generic** FMU: the scope discretization comes from the `scenario` parameter, but FMI
@@ -35,9 +45,10 @@ use ves_fmi_export::meta::{units, ves_meta};
 use ves_fmi_export::table::Access;
 use ves_fmi_export::{Causality, Initial, ModelError, Table, Var, VarSpec, VarType, Variability};
 use ves_modeldescription::{CoSimulationCaps, DefaultExperiment, FmuMeta, ModelExchangeCaps};
+use ves_physics::scenario::ColonBodySpec;
 use ves_physics::{DriveMode, Scenario, StepOutputs};
 
-use crate::model::{ContactParam, Endoscope};
+use crate::model::{ColonParam, ContactParam, Endoscope};
 
 /// `modelIdentifier` (names the shared library `binaries/linux64/VesEndoscope.so`).
 pub const MODEL_IDENTIFIER: &str = "VesEndoscope";
@@ -54,6 +65,12 @@ pub const N_STATES: usize = 3 * MAX_NODES + MAX_SEGMENTS;
 pub const MAX_BAKED_NODES: usize = 250;
 /// The file in `resources/` that makes an FMU scenario-exact.
 pub const BAKED_SCENARIO: &str = "baked_scenario.toml";
+
+/// Colon body nodes the generic table provides for (`colon_node_position[1..128, 1..3]`):
+/// scenarios with `colon.body.elements <= MAX_COLON_NODES - 1` are accepted.
+pub const MAX_COLON_NODES: usize = 128;
+/// Most colon nodes a scenario-exact FMU can declare (keeps its model description bounded).
+pub const MAX_BAKED_COLON_NODES: usize = 1000;
 
 /// Nominal value of a node coordinate state (m).
 pub const NOMINAL_POSITION: f64 = 0.1;
@@ -88,6 +105,11 @@ pub mod vr {
     pub const WALL_STIFFNESS: u32 = 12;
     pub const WALL_DAMPING: u32 = 13;
     pub const INTERNAL_STEP: u32 = 14;
+    /// Colon body parameters (rows only where the table has a colon).
+    pub const COLON_BENDING_STIFFNESS: u32 = 15;
+    pub const COLON_AXIAL_STIFFNESS: u32 = 16;
+    pub const COLON_TETHER_SCALE: u32 = 17;
+    pub const COLON_DRAG: u32 = 18;
 
     // ---- Real outputs ----
     pub const HANDLE_FORCE: u32 = 20;
@@ -109,8 +131,13 @@ pub mod vr {
     pub const WALL_ENERGY: u32 = 46;
     pub const DISSIPATED_POWER: u32 = 47;
     pub const INPUT_POWER: u32 = 48;
+    /// Deformable colon outputs.
+    pub const MAX_TETHER_STRETCH: u32 = 50;
+    pub const COLON_ELASTIC_ENERGY: u32 = 51;
     /// `contact_force[1..N]` = 100 ...
     pub const CONTACT_FORCE: u32 = 100;
+    /// `colon_node_position[i,c]` = `COLON_NODE_POSITION + 3 (i-1) + (c-1)`.
+    pub const COLON_NODE_POSITION: u32 = 3000;
 
     /// First continuous state: `node_position[i,c]` = `STATES + 3 (i-1) + (c-1)`,
     /// `segment_roll[j]` = `STATES + 3 N + (j-1)` (N = [`super::Layout::nodes`]).
@@ -131,6 +158,11 @@ pub mod vr {
     pub const HALVED_RETRIES: u32 = 5;
     pub const ENERGY_RETRIES: u32 = 6;
     pub const ENERGY_GAIN_STEPS: u32 = 7;
+    /// Output (discrete): rebuilds of the contact program's sparsity pattern (deformable
+    /// colon), since the start.
+    pub const COLON_RELAYOUTS: u32 = 8;
+    /// Calculated parameter: colon body nodes of the loaded scenario (0 = rigid colon).
+    pub const COLON_NODE_COUNT: u32 = 9;
     // ---- Boolean ----
     pub const USE_SCENARIO_PROGRAM: u32 = 0;
     // ---- String ----
@@ -192,10 +224,12 @@ pub fn initial_inputs(s: &Scenario, t: f64) -> [f64; 6] {
 }
 
 /// What a table provides for: `nodes` scope nodes (3 position states each, a roll state per
-/// segment between them), and the baked-in scenario of a scenario-exact FMU.
+/// segment between them), `colon_nodes` colon body nodes (0: no colon rows), and the
+/// baked-in scenario of a scenario-exact FMU.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Layout {
     pub nodes: usize,
+    pub colon_nodes: usize,
     /// The scenario of a scenario-exact FMU (`None`: the generic FMU).
     pub baked: Option<Scenario>,
 }
@@ -205,6 +239,7 @@ impl Layout {
     pub fn generic() -> Layout {
         Layout {
             nodes: MAX_NODES,
+            colon_nodes: MAX_COLON_NODES,
             baked: None,
         }
     }
@@ -219,8 +254,16 @@ impl Layout {
                 MAX_BAKED_NODES - 1
             ));
         }
+        let colon_nodes = s.colon.body.as_ref().map_or(0, |b| b.elements + 1);
+        if colon_nodes > MAX_BAKED_COLON_NODES {
+            return Err(format!(
+                "scenario's deformable colon has {colon_nodes} nodes; a scenario-exact FMU \
+                 provides for at most {MAX_BAKED_COLON_NODES}"
+            ));
+        }
         Ok(Layout {
             nodes,
+            colon_nodes,
             baked: Some(s),
         })
     }
@@ -269,6 +312,31 @@ impl Layout {
         let r = 3 * self.nodes;
         phys[3 * nn..4 * nn - 1].copy_from_slice(&fmu[r..r + nn - 1]);
     }
+}
+
+/// The colon body the colon parameters' start values come from: the baked scenario's (none
+/// for a rigid one: no colon rows); for the generic FMU the default scenario's, or, its colon
+/// being rigid, that of the shipped example [`crate::package::DEFORMABLE_EXAMPLE`].
+pub fn colon_start(layout: &Layout) -> Option<ColonBodySpec> {
+    if let Some(s) = &layout.baked {
+        return s.colon.body.clone();
+    }
+    if let Some(b) = &default_scenario().colon.body {
+        return Some(b.clone());
+    }
+    static EXAMPLE: OnceLock<ColonBodySpec> = OnceLock::new();
+    Some(
+        EXAMPLE
+            .get_or_init(|| {
+                let text = crate::package::example_scenario(crate::package::DEFORMABLE_EXAMPLE)
+                    .expect("the deformable example is shipped");
+                Scenario::from_toml_str(text)
+                    .ok()
+                    .and_then(|s| s.colon.body)
+                    .expect("the shipped deformable example has a valid [colon.body]")
+            })
+            .clone(),
+    )
 }
 
 /// A layout with its table: the generic FMU, or one scenario-exact FMU.
@@ -559,6 +627,65 @@ fn build_table(layout: &Layout) -> Vec<Var<Endoscope>> {
             },
         ),
     ));
+    // The deformable colon's constants (only where the table has a colon).
+    if let Some(body) = colon_start(layout).filter(|_| layout.colon_nodes > 0) {
+        let start = if layout.baked.is_some() {
+            "baked-in scenario's value"
+        } else if default_scenario().colon.body.is_some() {
+            "default scenario's value"
+        } else {
+            "value of the shipped example deformable_bend.toml"
+        };
+        let colon_rule = format!(
+            "; start: the {start}; not set = the loaded scenario's value; fixed (the colon body \
+             is built at initialization); setting it on a scenario whose colon is rigid (no \
+             [colon.body]) is an error at initialization"
+        );
+        let colon_rows: [(ColonParam, u32, Option<&str>, &str); 4] = [
+            (
+                ColonParam::BendingStiffness,
+                vr::COLON_BENDING_STIFFNESS,
+                Some("N.m2"),
+                "Flexural rigidity EI of the deformable colon's centreline beam (> 0; \
+                 colon.body.bending_stiffness)",
+            ),
+            (
+                ColonParam::AxialStiffness,
+                vr::COLON_AXIAL_STIFFNESS,
+                Some("N"),
+                "Axial rigidity EA of the deformable colon's centreline beam (> 0; \
+                 colon.body.axial_stiffness)",
+            ),
+            (
+                ColonParam::TetherScale,
+                vr::COLON_TETHER_SCALE,
+                None,
+                "Factor on the stiffness of every mesenteric tether of the deformable colon \
+                 (colon.body.tethers: stiffness and stiffness_per_length; their dampings \
+                 unchanged); 1 = the scenario's tethers",
+            ),
+            (
+                ColonParam::Drag,
+                vr::COLON_DRAG,
+                Some("N.s/m2"),
+                "Viscous drag of the surroundings per metre of deformable colon \
+                 (colon.body.drag; > 0 in quasi-static mode)",
+            ),
+        ];
+        for (p, r, unit, d) in colon_rows {
+            rows.push(param(
+                p.name(),
+                r,
+                V::Fixed,
+                bounded(p.of(&body), unit, Some(0.0), None),
+                &format!("{d}{colon_rule}"),
+                real_param(
+                    move |m| m.colon_param(p),
+                    move |m, v| m.set_colon_param(p, v),
+                ),
+            ));
+        }
+    }
     rows.push(param(
         "drive_mode",
         vr::DRIVE_MODE,
@@ -650,6 +777,32 @@ fn build_table(layout: &Layout) -> Vec<Var<Endoscope>> {
         deps: None,
         access: Access::Integer(Box::new(|m| Ok(m.nodes() as i32)), None),
     });
+    let colon_nodes = layout.colon_nodes;
+    if colon_nodes > 0 {
+        rows.push(Row {
+            name: "colon_node_count".into(),
+            vr: vr::COLON_NODE_COUNT,
+            causality: C::CalculatedParameter,
+            variability: V::Fixed,
+            initial: Some(Initial::Calculated),
+            ty: VarType::Integer {
+                start: None,
+                min: None,
+                max: None,
+            },
+            description: if layout.baked.is_some() {
+                format!("Number of deformable colon nodes of the baked-in scenario ({colon_nodes})")
+            } else {
+                format!(
+                    "Number of deformable colon nodes of the loaded scenario (colon.body.elements \
+                     + 1, at most {colon_nodes}; 0 = a rigid colon); colon_node_position beyond \
+                     it reads 0"
+                )
+            },
+            deps: None,
+            access: Access::Integer(Box::new(|m| Ok(m.colon_nodes() as i32)), None),
+        });
+    }
 
     let out = |name: &str,
                vr: u32,
@@ -791,6 +944,22 @@ fn build_table(layout: &Layout) -> Vec<Var<Endoscope>> {
          start (co-simulation); nonzero means the internal step is too coarse for the run",
         DiscreteOutput::EnergyGainSteps,
     ));
+    if colon_nodes > 0 {
+        rows.push(Row {
+            name: "colon_relayouts".into(),
+            vr: vr::COLON_RELAYOUTS,
+            causality: C::Output,
+            variability: V::Discrete,
+            initial: None,
+            ty: VarType::integer(None, Some(0), None),
+            description: "Rebuilds of the contact program's sparsity pattern since the start: the \
+                          deformable colon's contact windows followed the scope along the colon \
+                          (co-simulation; 0 for a rigid colon)"
+                .into(),
+            deps: solve_deps(),
+            access: Access::Integer(Box::new(|m| m.colon_relayouts()), None),
+        });
+    }
     let wrench = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"];
     for (i, w) in wrench.iter().enumerate() {
         rows.push(out(
@@ -863,6 +1032,26 @@ fn build_table(layout: &Layout) -> Vec<Var<Endoscope>> {
         solve_deps(),
         output(|o| o.input_power),
     ));
+    if colon_nodes > 0 {
+        rows.push(out(
+            "max_tether_stretch",
+            vr::MAX_TETHER_STRETCH,
+            Some("m"),
+            "Deformable colon: largest displacement of a tethered colon node from its rest \
+             position (the mesentery's stretch; 0 for a rigid colon)",
+            solve_deps(),
+            output(|o| o.max_tether_stretch),
+        ));
+        rows.push(out(
+            "colon_elastic_energy",
+            vr::COLON_ELASTIC_ENERGY,
+            Some("J"),
+            "Deformable colon: elastic energy of the colon body (axial, bending, tethers; 0 for \
+             a rigid colon)",
+            solve_deps(),
+            output(|o| o.colon_elastic_energy),
+        ));
+    }
     for i in 0..nodes {
         rows.push(out(
             &format!("contact_force[{}]", i + 1),
@@ -879,6 +1068,27 @@ fn build_table(layout: &Layout) -> Vec<Var<Endoscope>> {
             ),
             solve_deps(),
             output(move |o| o.node_contact_force.get(i).map_or(0.0, |f| f.norm())),
+        ));
+    }
+
+    for k in 0..3 * colon_nodes {
+        let (i, c) = (k / 3, k % 3);
+        rows.push(out(
+            &format!("colon_node_position[{},{}]", i + 1, c + 1),
+            vr::COLON_NODE_POSITION + k as u32,
+            Some("m"),
+            &format!(
+                "Position of deformable colon node {} (1 = at the anus), component {}{}",
+                i + 1,
+                ["x", "y", "z"][c],
+                if layout.baked.is_some() {
+                    ""
+                } else {
+                    "; 0 for a rigid colon and beyond the scenario's colon node count"
+                }
+            ),
+            solve_deps(),
+            output(move |o| o.colon_nodes.get(i).map_or(0.0, |p| p[c])),
         ));
     }
 
@@ -995,7 +1205,8 @@ pub fn meta(layout: &Layout) -> FmuMeta {
         ..CoSimulationCaps::default()
     });
     m.unit_definitions = units(&[
-        "J", "N", "N.m", "N.s/m", "N.s/m2", "N/m", "N/m2", "W", "m", "m/s", "rad", "rad/s", "s",
+        "J", "N", "N.m", "N.m2", "N.s/m", "N.s/m2", "N/m", "N/m2", "W", "m", "m/s", "rad", "rad/s",
+        "s",
     ]);
     m.default_experiment = Some(match &layout.baked {
         None => DefaultExperiment {
@@ -1066,9 +1277,20 @@ mod tests {
             "contact_force[1]",
             "contact_force[64]",
             "solver_iterations",
+            "colon_bending_stiffness",
+            "colon_axial_stiffness",
+            "colon_tether_scale",
+            "colon_drag",
+            "colon_node_count",
+            "colon_relayouts",
+            "max_tether_stretch",
+            "colon_elastic_energy",
+            "colon_node_position[1,1]",
+            "colon_node_position[128,3]",
         ] {
             assert!(names.contains(&n), "{n} missing");
         }
+        assert!(!names.contains(&"colon_node_position[129,1]"));
     }
 
     #[test]
@@ -1084,6 +1306,35 @@ mod tests {
         assert!(!names.contains(&"scenario"));
         assert_ne!(v.table.guid(), guid());
         assert!(std::ptr::eq(v, baked(text).unwrap()), "cached per text");
+        // A rigid colon: no colon rows at all.
+        assert!(!names.iter().any(|n| n.starts_with("colon_node")
+            || n.contains("tether")
+            || *n == "colon_relayouts"));
+    }
+
+    #[test]
+    fn scenario_exact_layout_declares_exactly_its_colon_nodes() {
+        let text = crate::package::example_scenario(crate::package::DEFORMABLE_EXAMPLE).unwrap();
+        let v = baked(text).unwrap();
+        let m = Scenario::from_toml_str(text)
+            .unwrap()
+            .colon
+            .body
+            .unwrap()
+            .elements
+            + 1;
+        assert_eq!(v.layout.colon_nodes, m);
+        let names: Vec<&str> = v.table.specs().iter().map(|s| s.name.as_str()).collect();
+        assert!(names.contains(&format!("colon_node_position[{m},3]").as_str()));
+        assert!(!names.contains(&format!("colon_node_position[{},1]", m + 1).as_str()));
+        for n in [
+            "colon_drag",
+            "colon_tether_scale",
+            "max_tether_stretch",
+            "colon_relayouts",
+        ] {
+            assert!(names.contains(&n), "{n} missing");
+        }
     }
 
     #[test]

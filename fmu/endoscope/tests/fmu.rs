@@ -700,6 +700,13 @@ fn table_completeness(
         assert!(ok, "{tag}: set {} refused", v.name);
         settable += 1;
     }
+    // The colon parameters act on a deformable colon only (on the default scenario's rigid
+    // colon they are an error at initialization): run the generic table on the shipped
+    // deformable example.
+    let has = |n: &str| specs.iter().any(|v| v.name == n);
+    if has("colon_drag") && has("scenario") {
+        set_scenario(&mut inst, ves_endoscope_fmu::package::DEFORMABLE_EXAMPLE);
+    }
     init(&mut inst, 0.0, None);
     inst.do_step(0.0, 0.01, true).unwrap();
     let known = |ty: &str, r: u32| {
@@ -727,6 +734,17 @@ fn table_completeness(
     // Value references without a row, per base type: refused (the instance then is in the
     // Error state, where get is still allowed, so every probe is answered by the lookup).
     let mut refused = 0;
+    // Real references up to beyond the colon node positions (from 3000).
+    let real_end = vr::COLON_NODE_POSITION + 3 * vars::MAX_BAKED_COLON_NODES as u32 + 10;
+    for r in 2600..real_end {
+        if !known("R", r) {
+            assert!(
+                inst.get_real(&[r], &mut [0.0]).is_err(),
+                "{tag}: Real {r} answered"
+            );
+            refused += 1;
+        }
+    }
     for r in 0..2600u32 {
         if !known("R", r) {
             assert!(
@@ -815,6 +833,67 @@ fn scenario_exact_fmu() {
         get_int(&mut a, vr::CONTACT_COUNT) >= 1,
         "reaches wall contact"
     );
+    let _ = std::fs::remove_file(out);
+}
+
+/// A scenario-exact FMU of the deformable example declares exactly its colon nodes, answers
+/// every row, and computes what the generic FMU computes with that scenario loaded.
+#[test]
+fn scenario_exact_fmu_with_a_deformable_colon() {
+    use ves_endoscope_fmu::package::{example_scenario, DEFORMABLE_EXAMPLE};
+    let text = example_scenario(DEFORMABLE_EXAMPLE).unwrap();
+    let (target, profile) = ves_fmi_export::package::exe_target_and_profile();
+    let _ = fmu_path(); // builds the binary
+    let lib = ves_endoscope_fmu::package::PACKAGE.library_path(&target, &profile);
+    let out = ves_fmi_export::package::test_output(&target, &profile, "VesEndoscope", "colon");
+    ves_endoscope_fmu::package::build_scenario_fmu(&lib, text, &out).unwrap();
+    let imp: fmi::fmi2::import::Fmi2Import =
+        fmi::import::from_path(&out).expect("import the scenario-exact FMU");
+    let md = fmi::traits::FmiImport::model_description(&imp);
+    let m = Scenario::from_toml_str(text)
+        .unwrap()
+        .colon
+        .body
+        .unwrap()
+        .elements
+        + 1;
+    let colon_vars = md
+        .model_variables
+        .variables
+        .iter()
+        .filter(|v| v.name.starts_with("colon_node_position["))
+        .count();
+    assert_eq!(colon_vars, 3 * m, "exactly the colon's nodes");
+    let v = vars::baked(text).unwrap();
+    table_completeness(&imp, &v.table, "exact_colon");
+
+    let mut a = imp.instantiate_cs("exact_colon_cs", false, true).unwrap();
+    a.set_boolean(&[vr::USE_SCENARIO_PROGRAM], &[1]).unwrap();
+    init(&mut a, 0.0, None);
+    assert_eq!(get_int(&mut a, vr::COLON_NODE_COUNT) as usize, m);
+    let mut b = cs("exact_colon_generic");
+    set_scenario(&mut b, DEFORMABLE_EXAMPLE);
+    b.set_boolean(&[vr::USE_SCENARIO_PROGRAM], &[1]).unwrap();
+    init(&mut b, 0.0, None);
+    let refs: Vec<u32> = [
+        vr::MAX_TETHER_STRETCH,
+        vr::COLON_ELASTIC_ENERGY,
+        vr::HANDLE_FORCE,
+    ]
+    .into_iter()
+    .chain((0..3 * m as u32).map(|k| vr::COLON_NODE_POSITION + k))
+    .collect();
+    let mut t = 0.0;
+    for _ in 0..50 {
+        a.do_step(t, H, true).unwrap();
+        b.do_step(t, H, true).unwrap();
+        t += H;
+    }
+    let (mut ra, mut rb) = (vec![0.0; refs.len()], vec![0.0; refs.len()]);
+    a.get_real(&refs, &mut ra).unwrap();
+    b.get_real(&refs, &mut rb).unwrap();
+    assert!(same_bits(&ra, &rb), "scenario-exact and generic FMU differ");
+    assert!(ra[0] > 0.0, "the colon moved");
     let _ = std::fs::remove_file(out);
 }
 

@@ -91,6 +91,12 @@ pub fn si_unit(name: &str) -> Option<Unit> {
             s: -2,
             ..b()
         },
+        "N.m2" => BaseUnit {
+            kg: 1,
+            m: 3,
+            s: -2,
+            ..b()
+        },
         "N/m" => BaseUnit {
             kg: 1,
             s: -2,
