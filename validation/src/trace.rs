@@ -30,6 +30,9 @@ pub struct Frame {
     pub contact_count: usize,
     /// Largest wall penetration [m].
     pub max_penetration: f64,
+    /// Deformable colon: node positions [m], from the anus (empty for a rigid colon).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub colon_nodes: Vec<[f64; 3]>,
 }
 
 fn a3(v: &nalgebra::Vector3<f64>) -> [f64; 3] {
@@ -52,6 +55,7 @@ impl Frame {
             node_force: o.node_contact_force.iter().map(a3).collect(),
             contact_count: o.contact_count,
             max_penetration: o.max_penetration,
+            colon_nodes: o.colon_nodes.iter().map(a3).collect(),
         }
     }
 }
@@ -114,6 +118,23 @@ impl TubeGeometry {
             ],
             self.radius[k - 1] + w * (self.radius[k] - self.radius[k - 1]),
         )
+    }
+
+    /// The same colon with its vertices (from s = 0) moved to `nodes`: a deformable colon at
+    /// one instant (its vertices are the colon body's nodes, whose arc length and lumen radius
+    /// are material: they move with the nodes). The guide stays. `None` if `nodes` does not
+    /// have one position per colon vertex.
+    #[must_use]
+    pub fn moved(&self, nodes: &[[f64; 3]]) -> Option<TubeGeometry> {
+        let idx: Vec<usize> = self.colon_indices().collect();
+        if idx.len() != nodes.len() {
+            return None;
+        }
+        let mut t = self.clone();
+        for (&k, p) in idx.iter().zip(nodes) {
+            t.points[k] = *p;
+        }
+        Some(t)
     }
 
     /// Length of the colon centreline [m].

@@ -3,8 +3,12 @@
 //!
 //! Parts (the `part` attribute of the collection):
 //! * 0 — `NAME_colon.vtp`: the centreline polyline with point data `radius` and `s`
-//!   (static; listed at every time step),
-//! * 1 — `NAME_colon_surface.vtp`: the tube wall as a quad surface (static),
+//!   (static; listed at every time step); a deformable colon (`[colon.body]`) moves, so it is
+//!   written per frame instead, `NAME_colon_KKKK.vtp`, through the colon body's nodes, with
+//!   the lumen radius and the material arc length `s` of each node and its `displacement`
+//!   from rest (vector, m: the mesentery's stretch where the node is tethered),
+//! * 1 — `NAME_colon_surface.vtp`: the tube wall as a quad surface (static; per frame,
+//!   `NAME_colon_surface_KKKK.vtp`, for a deformable colon),
 //! * 2 — `NAME_scope_KKKK.vtp`: the scope polyline with point data `radius` and
 //!   `contact_force` (vector, N),
 //! * 3 — `NAME_forces_KKKK.vtp`: one line per loaded node from the node along the contact
@@ -132,6 +136,22 @@ pub fn colon_centreline(t: &TubeGeometry) -> PolyData {
         ],
         ..PolyData::default()
     }
+}
+
+/// A deformable colon at one instant: the centreline through `nodes` (one per colon vertex of
+/// the rest geometry `rest`) with `radius` and `s` (material: those of the node at rest) and
+/// `displacement` (from rest) point data. `None` if `nodes` does not match `rest`.
+#[must_use]
+pub fn moving_colon_centreline(rest: &TubeGeometry, nodes: &[[f64; 3]]) -> Option<PolyData> {
+    let moved = rest.moved(nodes)?;
+    let mut pd = colon_centreline(&moved);
+    let disp = rest
+        .colon_indices()
+        .zip(nodes)
+        .flat_map(|(k, p)| sub(*p, rest.points[k]))
+        .collect();
+    pd.point_data.push(("displacement".into(), 3, disp));
+    Some(pd)
 }
 
 /// The colon wall as a tube surface of `sides` quads around, one ring every `spacing` m.
@@ -280,15 +300,41 @@ pub fn write_series(
         vtp.push(file.clone());
         Ok(file)
     };
-    let colon = put(format!("{name}_colon.vtp"), &colon_centreline(&tr.tube))?;
-    let surface = put(
-        format!("{name}_colon_surface.vtp"),
-        &colon_surface(&tr.tube, 16, 0.01),
-    )?;
+    // A deformable colon moves: its centreline and wall are written per frame.
+    let moving = tr.frames.iter().any(|f| !f.colon_nodes.is_empty());
+    let (colon, surface) = if moving {
+        (String::new(), String::new())
+    } else {
+        (
+            put(format!("{name}_colon.vtp"), &colon_centreline(&tr.tube))?,
+            put(
+                format!("{name}_colon_surface.vtp"),
+                &colon_surface(&tr.tube, 16, 0.01),
+            )?,
+        )
+    };
     let mut pvd = String::from(
         "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n",
     );
     for (k, f) in tr.frames.iter().enumerate().step_by(stride.max(1)) {
+        let (colon, surface) = if moving {
+            let bad = || {
+                anyhow::anyhow!(
+                    "frame {k} (t = {} s): {} colon nodes, but the colon has {} vertices",
+                    f.t,
+                    f.colon_nodes.len(),
+                    tr.tube.colon_indices().count()
+                )
+            };
+            let line = moving_colon_centreline(&tr.tube, &f.colon_nodes).ok_or_else(bad)?;
+            let wall = colon_surface(&tr.tube.moved(&f.colon_nodes).ok_or_else(bad)?, 16, 0.01);
+            (
+                put(format!("{name}_colon_{k:04}.vtp"), &line)?,
+                put(format!("{name}_colon_surface_{k:04}.vtp"), &wall)?,
+            )
+        } else {
+            (colon.clone(), surface.clone())
+        };
         let scope = put(
             format!("{name}_scope_{k:04}.vtp"),
             &scope_frame(f, tr.scope_radius),
