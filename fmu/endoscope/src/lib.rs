@@ -34,6 +34,16 @@
 //! * calculated parameter `node_count`.
 //! * parameter `live_address` (String, empty = off): streams the instance to the VES monitor
 //!   (`ves view --live`) at that address ([`live`]); I/O beside the model, not in its state.
+//! * the deformable colon (`[colon.body]`; co-simulation only, model exchange refuses it):
+//!   fixed parameters `colon_bending_stiffness` (N.m2), `colon_axial_stiffness` (N),
+//!   `colon_tether_scale` (factor on every tether's stiffness), `colon_drag` (N.s/m2), which
+//!   override the loaded scenario's colon body and are an error at initialization (naming
+//!   them) on a scenario whose colon is rigid; outputs `colon_node_position[i,1..3]` (m;
+//!   [`vars::MAX_COLON_NODES`] = 128 colon nodes in the generic table, padding and a rigid
+//!   colon read 0), `max_tether_stretch` (m), `colon_elastic_energy` (J), the Integer
+//!   `colon_relayouts` (rebuilds of the contact program's sparsity pattern since the start,
+//!   restored with the FMU state) and the calculated parameter `colon_node_count`. A
+//!   scenario-exact FMU declares exactly its colon nodes, and none of these for a rigid colon.
 //!
 //! **Generic and scenario-exact FMUs.** The scope discretization comes from the scenario, but
 //! FMI needs a fixed variable set: the generic table provides for [`vars::MAX_NODES`] = 64

@@ -114,7 +114,7 @@ impl Config {
 pub enum ColonParam {
     /// `colon_bending_stiffness`: EI [N·m²] (> 0).
     BendingStiffness = 0,
-    /// `colon_axial_stiffness`: EA [N] (> 0).
+    /// `colon_axial_stiffness`: EA \[N\] (> 0).
     AxialStiffness = 1,
     /// `colon_tether_scale`: factor on every tether's stiffness (≥ 0; dampings unchanged).
     TetherScale = 2,
