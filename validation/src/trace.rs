@@ -30,8 +30,8 @@ pub struct Frame {
     pub contact_count: usize,
     /// Largest wall penetration [m].
     pub max_penetration: f64,
-    /// Deformable colon: node positions [m] (empty for a rigid colon).
-    #[serde(default)]
+    /// Deformable colon: node positions [m], from the anus (empty for a rigid colon).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub colon_nodes: Vec<[f64; 3]>,
     /// Deformable colon: largest tethered-node displacement from rest [m].
     #[serde(default)]
@@ -124,15 +124,21 @@ impl TubeGeometry {
         )
     }
 
-    /// The geometry with a deformable colon's vertices at `colon_nodes` (the frame's; the
-    /// guide and the material arc lengths and radii stay). Unchanged for a rigid colon.
+    /// The same colon with its vertices (from s = 0) moved to `nodes`: a deformable colon at
+    /// one instant (its vertices are the colon body's nodes, whose arc length and lumen radius
+    /// are material: they move with the nodes). The guide stays. `None` if `nodes` does not
+    /// have one position per colon vertex.
     #[must_use]
-    pub fn moved(&self, colon_nodes: &[[f64; 3]]) -> TubeGeometry {
-        let mut g = self.clone();
-        if !colon_nodes.is_empty() && colon_nodes.len() + 1 == g.points.len() {
-            g.points[1..].copy_from_slice(colon_nodes);
+    pub fn moved(&self, nodes: &[[f64; 3]]) -> Option<TubeGeometry> {
+        let idx: Vec<usize> = self.colon_indices().collect();
+        if idx.len() != nodes.len() {
+            return None;
         }
-        g
+        let mut t = self.clone();
+        for (&k, p) in idx.iter().zip(nodes) {
+            t.points[k] = *p;
+        }
+        Some(t)
     }
 
     /// Length of the colon centreline [m].

@@ -221,7 +221,10 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutput> {
         let f = tr.frame_at(t_end * (k as f64 + 1.0) / 4.0);
         let at = Trace {
             frames: Vec::new(),
-            tube: tr.tube.moved(&f.colon_nodes),
+            tube: tr
+                .tube
+                .moved(&f.colon_nodes)
+                .unwrap_or_else(|| tr.tube.clone()),
             ..tr.clone()
         };
         draw_scene(
