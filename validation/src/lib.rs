@@ -34,6 +34,7 @@
 #![forbid(unsafe_code)]
 
 pub mod analytic;
+pub mod calibrate;
 pub mod case;
 pub mod cases;
 pub mod geom;
