@@ -134,3 +134,163 @@ fn calibration_recovers_known_parameters_from_a_synthetic_curve() {
     let it = iterations.into_inner().unwrap();
     assert!(it.windows(2).all(|w| w[1] <= w[0]), "{it:?}");
 }
+
+/// At small indentation VES's simply supported span and the closed form agree (the rig is
+/// the document's poke): within 3 % at 2.5 mm at both positions, with the same EI, EA and
+/// contact stiffness K_d × ℓ_p/4.
+#[test]
+fn ves_poke_matches_the_closed_form_at_small_indentation() {
+    let rig = quick_rig();
+    let p = PokeParams {
+        bending_stiffness: 0.0388,
+        axial_stiffness: 301.6,
+        wall_stiffness: 8.0e4,
+    };
+    for frac in [0.3, 0.5] {
+        let a = frac * rig.span;
+        let c = rig.poke(&p, a, 0.003).unwrap();
+        let d = 0.0025;
+        let k = p.wall_stiffness * rig.poker_length / 4.0;
+        let cf = poke_force(p.bending_stiffness, p.axial_stiffness, k, rig.span, a, d);
+        let ves = c.force_at(d).unwrap();
+        eprintln!(
+            "a/L = {frac}: VES {ves:.5} N, closed form {cf:.5} N ({:+.2} %)",
+            100.0 * (ves / cf - 1.0)
+        );
+        assert!((ves / cf - 1.0).abs() < 0.03, "{ves} vs {cf}");
+    }
+}
+
+/// The shipped target is the closed form of the values its header states.
+#[test]
+fn shipped_target_is_the_literature_closed_form() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("calibration/colon_wall_target.csv");
+    let shipped = std::fs::read_to_string(path).unwrap();
+    assert_eq!(shipped, LiteratureTarget::literature().to_csv());
+}
+
+const SPEC: &str = r#"
+[target]
+file = "t.csv"
+[fit]
+bending_stiffness = { min = 0.01, max = 0.1, points = 3 }
+axial_stiffness = { min = 100.0, max = 1000.0, points = 3 }
+wall_stiffness = { value = 8.0e4 }
+"#;
+
+const CSV: &str = "# c\nindentation_m,force_n,position_fraction\n0.001,0.1,0.5\n0.002,0.2,0.5\n";
+
+fn spec_err(text: &str) -> CalibrationError {
+    parse_spec(text, Path::new("."), "spec.toml").unwrap_err()
+}
+
+fn field_of(e: &CalibrationError) -> &str {
+    match e {
+        CalibrationError::Spec { field, .. } | CalibrationError::Io { field, .. } => field,
+        other => panic!("expected a field error, got {other}"),
+    }
+}
+
+#[test]
+fn a_valid_spec_and_target_parse() {
+    let s = parse_spec(SPEC, Path::new("dir"), "spec.toml").unwrap();
+    assert_eq!(s.target_file, Path::new("dir/t.csv"));
+    assert_eq!(s.params[0].values().len(), 3);
+    assert!(!s.params[2].fitted());
+    let t = parse_target(CSV, 0.25, "t.csv").unwrap();
+    assert_eq!(t.len(), 1);
+    assert!((t[0].position - 0.125).abs() < 1e-15);
+}
+
+#[test]
+fn a_missing_target_file_is_named() {
+    let dir = std::env::temp_dir().join(format!("ves-calib-missing-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let spec = dir.join("spec.toml");
+    std::fs::write(&spec, SPEC).unwrap();
+    let e = ves_validation::calibrate::spec::load(&spec).unwrap_err();
+    assert_eq!(field_of(&e), "target.file", "{e}");
+    assert!(e.to_string().contains("t.csv"), "{e}");
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn a_non_monotone_indentation_is_named_with_its_line() {
+    let csv = "indentation_m,force_n,position_m\n0.002,0.2,0.1\n0.001,0.1,0.1\n";
+    let e = parse_target(csv, 0.25, "t.csv").unwrap_err();
+    assert_eq!(
+        field_of(&e),
+        "target.file (t.csv) line 3 `indentation_m`",
+        "{e}"
+    );
+    assert!(e.to_string().contains("must increase"), "{e}");
+}
+
+#[test]
+fn an_empty_grid_is_rejected() {
+    let e = spec_err(&SPEC.replace(
+        "min = 0.01, max = 0.1, points = 3",
+        "min = 0.01, max = 0.1, points = 0",
+    ));
+    assert_eq!(field_of(&e), "fit.bending_stiffness.points", "{e}");
+    let e = spec_err(
+        &SPEC
+            .replace("min = 100.0, max = 1000.0, points = 3", "value = 300.0")
+            .replace("min = 0.01, max = 0.1, points = 3", "value = 0.04"),
+    );
+    assert_eq!(field_of(&e), "fit", "{e}");
+}
+
+#[test]
+fn negative_and_inverted_ranges_are_rejected() {
+    let e = spec_err(&SPEC.replace("min = 100.0", "min = -100.0"));
+    assert_eq!(field_of(&e), "fit.axial_stiffness.min", "{e}");
+    let e = spec_err(&SPEC.replace("max = 1000.0", "max = 10.0"));
+    assert_eq!(field_of(&e), "fit.axial_stiffness.max", "{e}");
+    let e = spec_err(&SPEC.replace("value = 8.0e4", "value = -1.0"));
+    assert_eq!(field_of(&e), "fit.wall_stiffness.value", "{e}");
+    let e = spec_err(&format!("{SPEC}[rig]\nlumen_radius = -0.04\n"));
+    assert_eq!(field_of(&e), "rig.lumen_radius", "{e}");
+}
+
+#[test]
+fn unknown_fields_and_half_given_parameters_are_rejected() {
+    match spec_err(&SPEC.replace("[fit]", "[fit]\nbending_stifness = { value = 1.0 }")) {
+        CalibrationError::Parse { message, .. } => {
+            assert!(message.contains("bending_stifness"), "{message}")
+        }
+        other => panic!("{other}"),
+    }
+    let e = spec_err(&SPEC.replace("value = 8.0e4", "value = 8.0e4, min = 1.0"));
+    assert_eq!(field_of(&e), "fit.wall_stiffness", "{e}");
+}
+
+#[test]
+fn bad_target_rows_are_named() {
+    let e = parse_target(
+        "indentation_m,force_n,position_fraction\n0.001,0.1,1.5\n",
+        0.25,
+        "t.csv",
+    )
+    .unwrap_err();
+    assert_eq!(
+        field_of(&e),
+        "target.file (t.csv) line 2 `position_fraction`",
+        "{e}"
+    );
+    let e = parse_target(
+        "indentation_m,force_n,position_fraction\n0.001,abc,0.5\n",
+        0.25,
+        "t.csv",
+    )
+    .unwrap_err();
+    assert_eq!(field_of(&e), "target.file (t.csv) line 2 `force_n`", "{e}");
+    let e = parse_target("indentation,force\n", 0.25, "t.csv").unwrap_err();
+    assert_eq!(field_of(&e), "target.file (t.csv) line 1", "{e}");
+    // A poke the rig cannot reach is a rig error saying what to change.
+    let rig = quick_rig();
+    match rig.check_reach(0.02, 0.02) {
+        Err(CalibrationError::Rig(m)) => assert!(m.contains("too close to the anus"), "{m}"),
+        other => panic!("{other:?}"),
+    }
+}

@@ -22,6 +22,9 @@ use super::CalibrationError;
 
 /// Relative change of a log-parameter for the forward differences.
 const FD_STEP: f64 = 1e-4;
+/// Relative cost decrease below which an accepted LM step ends the refinement (the
+/// forward differences and the curve's sampling leave no more to gain).
+const GAIN_TOLERANCE: f64 = 1e-5;
 
 /// Progress of a fit.
 #[derive(Debug, Clone, PartialEq)]
@@ -290,7 +293,7 @@ pub fn fit(
                             params: to_params(&x),
                             accepted,
                         });
-                        if gain < 1e-10 || dx.amax() < 1e-7 {
+                        if gain < GAIN_TOLERANCE || dx.amax() < 1e-7 {
                             return Ok(finish(
                                 to_params(&x),
                                 &r,
