@@ -6,6 +6,7 @@
 //! streams the run to the monitor with `--live`; `ves view` serves the monitor (`ves-viewer`).
 
 mod bridge_cmd;
+mod calibrate_cmd;
 mod csv_out;
 mod fmu_cmd;
 mod rig_cmd;
@@ -147,6 +148,31 @@ enum Command {
               default_missing_value = ves_live::DEFAULT_ADDRESS)]
         live: Option<String>,
     },
+    /// Calibrate the deformable colon: simulate the poke test, fit EI, EA and the wall
+    /// stiffness to SPEC's target curve (grid search, then Levenberg–Marquardt), write the
+    /// fitted values as a scenario fragment and a plot beside it (OUT.toml → OUT.png).
+    Calibrate {
+        /// Calibration spec TOML (e.g. validation/calibration/colon.toml).
+        spec: PathBuf,
+        /// Points per fitted parameter, overriding the spec's (a quick run: --grid 3).
+        #[arg(long)]
+        grid: Option<usize>,
+        /// Levenberg–Marquardt iterations at most, overriding the spec's `refine.max_iterations`.
+        #[arg(long)]
+        iterations: Option<usize>,
+        /// Scenario fragment to write (the plot goes beside it, with the extension .png).
+        #[arg(long, default_value = "calibration.toml")]
+        out: PathBuf,
+        /// No progress lines.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Write the closed-form poke target built from literature values (the shipped
+    /// validation/calibration/colon_wall_target.csv).
+    CalibrateTarget {
+        /// Output CSV.
+        out: PathBuf,
+    },
     /// Scenario utilities.
     Scenario {
         #[command(subcommand)]
@@ -230,6 +256,14 @@ fn main() -> std::process::ExitCode {
             no_rt,
             live,
         }),
+        Command::Calibrate {
+            spec,
+            grid,
+            iterations,
+            out,
+            quiet,
+        } => calibrate_cmd::run(&spec, grid, iterations, &out, quiet),
+        Command::CalibrateTarget { out } => calibrate_cmd::target(&out),
         Command::Scenario { action } => match action {
             ScenarioAction::Default => {
                 print!("{}", ves_physics::scenario::DEFAULT_SCENARIO_TOML);
