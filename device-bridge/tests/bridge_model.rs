@@ -85,22 +85,24 @@ fn model_mode_in_real_time_follows_the_force_driven_fmu() {
         .rev()
         .find(|r| r.enable)
         .expect("enabled cycles");
-    // The model moved with the push, and the rig's measured depth is on the model's advance.
+    // The model moved with the push, and the rig's measured depth advanced with it over the
+    // same interval (from the first cycle with a model pose: the FMU's start-up time, while the
+    // hand may already push, is not part of the comparison).
     let first = trace
         .iter()
         .find(|r| r.model_depth_m.is_finite())
         .expect("model poses");
     let advance = last.model_depth_m - first.model_depth_m;
+    let rig_advance = last.depth_m - first.depth_m;
     eprintln!(
-        "real-time model mode: {} cycles, {} physics updates; depth {:.4} m, model advance \
-         {:.4} m, load {:.3} N",
-        stats.cycles, stats.physics_updates, last.depth_m, advance, last.load_force_n
+        "real-time model mode: {} cycles, {} physics updates; depth {:.4} m (first model pose at \
+         {:.4} m), rig advance {rig_advance:.4} m, model advance {advance:.4} m, load {:.3} N",
+        stats.cycles, stats.physics_updates, last.depth_m, first.depth_m, last.load_force_n
     );
     assert!(last.depth_m > 0.04, "depth {}", last.depth_m);
     assert!(
-        (last.depth_m - advance).abs() < 3e-3,
-        "rig {} m vs model advance {advance} m",
-        last.depth_m
+        (rig_advance - advance).abs() < 3e-3,
+        "rig advance {rig_advance} m vs model advance {advance} m"
     );
     assert!(
         last.load_force_n > 1.0,
