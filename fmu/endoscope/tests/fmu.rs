@@ -1007,6 +1007,8 @@ fn tip_angulation_turns_the_tip_direction_through_the_fmu() {
     sc.scope.bending_section = Some(ves_physics::scenario::BendingSectionSpec {
         length: 0.1,
         bending_stiffness: 0.01,
+        max_up_down: None,
+        max_left_right: None,
     });
     sc.internal_step = 0.05;
     let dir = std::env::temp_dir().join(format!("ves-fmu-angulation-{}", std::process::id()));

@@ -124,6 +124,7 @@ pub mod conic;
 pub mod contact;
 pub mod drive;
 pub mod error;
+pub mod expert;
 pub mod geometry;
 pub mod outputs;
 pub mod runner;

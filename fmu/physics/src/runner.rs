@@ -2,6 +2,7 @@
 //! Pure (no I/O): records go to a caller-supplied sink.
 
 use crate::error::{ScenarioError, StepError};
+use crate::expert::Expert;
 use crate::outputs::StepOutputs;
 use crate::scenario::Scenario;
 use crate::sim::Simulation;
@@ -39,6 +40,8 @@ pub struct RunSummary {
 #[derive(Debug)]
 pub struct Runner {
     pub sim: Simulation,
+    /// The scripted expert, when the scenario's drive has one.
+    expert: Option<Expert>,
     steps_total: u64,
     summary: RunSummary,
     force_sum: f64,
@@ -49,11 +52,17 @@ impl Runner {
     /// Builds the simulation of `scenario`.
     pub fn new(scenario: &Scenario) -> Result<Runner, ScenarioError> {
         let sim = Simulation::new(scenario)?;
+        let expert = scenario
+            .drive
+            .expert
+            .as_ref()
+            .map(|spec| Expert::new(spec, &sim));
         let steps_total = (scenario.duration / scenario.internal_step)
             .round()
             .max(1.0) as u64;
         Ok(Runner {
             sim,
+            expert,
             steps_total,
             summary: RunSummary::default(),
             force_sum: 0.0,
@@ -61,7 +70,14 @@ impl Runner {
         })
     }
 
-    /// Number of internal steps the whole run takes.
+    /// The scripted expert of the run, if any.
+    #[must_use]
+    pub fn expert(&self) -> Option<&Expert> {
+        self.expert.as_ref()
+    }
+
+    /// Number of internal steps the whole run takes (at most: a scripted expert ends the run
+    /// once it has held its target).
     #[must_use]
     pub fn total_steps(&self) -> u64 {
         self.steps_total
@@ -74,7 +90,10 @@ impl Runner {
         let k = self.summary.steps;
         let t_end = (k + 1) as f64 * h;
         let h_eff = t_end - self.sim.time();
-        let inp = self.sim.inputs_at(t_end);
+        let inp = match &mut self.expert {
+            Some(e) => e.inputs(t_end, h_eff, &self.sim),
+            None => self.sim.inputs_at(t_end),
+        };
         let out = self.sim.step(h_eff, &inp)?;
         let s = &mut self.summary;
         s.steps += 1;
@@ -95,10 +114,14 @@ impl Runner {
         Ok(self.sim.outputs())
     }
 
-    /// Whether the run reached its duration.
+    /// Whether the run reached its duration, or its scripted expert its target.
     #[must_use]
     pub fn done(&self) -> bool {
         self.summary.steps >= self.steps_total
+            || self
+                .expert
+                .as_ref()
+                .is_some_and(|e| e.finished(self.sim.time()))
     }
 
     /// Runs to the end, handing every `output.every`-th step (and the last) to `sink`.

@@ -119,6 +119,13 @@ pub struct BendingSectionSpec {
     pub length: f64,
     /// Flexural rigidity EI of the bending section [N·m²].
     pub bending_stiffness: f64,
+    /// Largest up/down angulation either way [rad] (the wheel's stop; adult colonoscopes:
+    /// 180° up and down). Absent: unlimited. Drive programs beyond it are rejected.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_up_down: Option<f64>,
+    /// Largest left/right angulation either way [rad] (adult colonoscopes: 160°).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_left_right: Option<f64>,
 }
 
 /// The colon: a tube around a centreline, entered through a straight guide.
@@ -430,6 +437,11 @@ pub struct DriveSpec {
     /// `twist − hand_roll_damping · ω`.
     #[serde(default)]
     pub hand_roll_damping: f64,
+    /// The scripted expert (motion mode): insertion, roll and tip angulation come from the
+    /// expert's rules reacting to the run (see [`crate::expert`]) instead of the schedules
+    /// above, which must then be left out.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub expert: Option<crate::expert::ExpertSpec>,
 }
 
 /// Drive mode of the root joint.
@@ -740,6 +752,7 @@ impl Scenario {
                 initial_depth: length,
                 hand_damping: 0.0,
                 hand_roll_damping: 0.0,
+                expert: None,
             },
             gravity: [0.0, 0.0, 0.0],
             solver: SolverSpec::default(),
@@ -819,6 +832,16 @@ impl Scenario {
                 "scope.bending_section.bending_stiffness",
                 b.bending_stiffness,
             )?;
+            for (field, lim) in [
+                ("scope.bending_section.max_up_down", b.max_up_down),
+                ("scope.bending_section.max_left_right", b.max_left_right),
+            ] {
+                if let Some(v) = lim {
+                    if !(v.is_finite() && v > 0.0 && v <= std::f64::consts::PI) {
+                        return Err(ScenarioError::invalid(field, v, "0 < limit <= pi [rad]"));
+                    }
+                }
+            }
         }
         let co = &self.colon;
         positive("colon.guide_clearance", co.guide_clearance)?;
@@ -889,6 +912,7 @@ impl Scenario {
         d.twist.validate("drive.twist")?;
         d.angulation_ud.validate("drive.angulation_ud")?;
         d.angulation_lr.validate("drive.angulation_lr")?;
+        self.validate_drive_ranges()?;
         non_negative("drive.hand_damping", d.hand_damping)?;
         non_negative("drive.hand_roll_damping", d.hand_roll_damping)?;
         if !(d.initial_depth.is_finite() && d.initial_depth >= 0.0 && d.initial_depth <= sc.length)
@@ -931,6 +955,66 @@ impl Scenario {
                     allowed: format!("one of {OUTPUT_GROUPS:?}"),
                 });
             }
+        }
+        Ok(())
+    }
+
+    /// Drive programs that leave what the device can do: an insertion beyond the scope's
+    /// working length (the handle would enter the body) or below zero, an angulation beyond
+    /// the wheels' stops; the expert's program and its exclusivity with the schedules.
+    fn validate_drive_ranges(&self) -> Result<(), ScenarioError> {
+        let d = &self.drive;
+        let len = self.scope.length;
+        if d.mode == DriveMode::Motion {
+            let (lo, hi) = d.insertion.bounds(self.duration);
+            if hi > len || lo < 0.0 {
+                return Err(ScenarioError::Invalid {
+                    field: "drive.insertion".into(),
+                    value: format!("{lo} .. {hi} m over the run"),
+                    allowed: format!("within 0 ..= scope.length ({len} m)"),
+                });
+            }
+        }
+        if let Some(b) = &self.scope.bending_section {
+            for (field, sched, lim) in [
+                ("drive.angulation_ud", &d.angulation_ud, b.max_up_down),
+                ("drive.angulation_lr", &d.angulation_lr, b.max_left_right),
+            ] {
+                let Some(lim) = lim else { continue };
+                let (lo, hi) = sched.bounds(self.duration);
+                if hi > lim + 1e-12 || lo < -lim - 1e-12 {
+                    return Err(ScenarioError::Invalid {
+                        field: field.into(),
+                        value: format!("{lo} .. {hi} rad over the run"),
+                        allowed: format!("within the bending section's stop ±{lim} rad"),
+                    });
+                }
+            }
+        }
+        if let Some(e) = &d.expert {
+            if d.mode != DriveMode::Motion {
+                return Err(ScenarioError::Invalid {
+                    field: "drive.expert".into(),
+                    value: "with drive.mode = \"force\"".into(),
+                    allowed: "only with drive.mode = \"motion\" (the expert prescribes the motion)"
+                        .into(),
+                });
+            }
+            for (field, sched) in [
+                ("drive.insertion", &d.insertion),
+                ("drive.roll", &d.roll),
+                ("drive.angulation_ud", &d.angulation_ud),
+                ("drive.angulation_lr", &d.angulation_lr),
+            ] {
+                if *sched != Schedule::default() {
+                    return Err(ScenarioError::Invalid {
+                        field: field.into(),
+                        value: "a schedule".into(),
+                        allowed: "left out with drive.expert (the expert drives it)".into(),
+                    });
+                }
+            }
+            e.validate(len)?;
         }
         Ok(())
     }

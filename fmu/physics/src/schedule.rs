@@ -86,6 +86,52 @@ impl Schedule {
         }
     }
 
+    /// Smallest and largest value over `0 ≤ t ≤ duration` (exact: the extremes of a ramp are
+    /// at its ends, of a table at its points, of a sine at offset ± amplitude unless the
+    /// duration is shorter than a half period, where the sampled bound is taken).
+    #[must_use]
+    pub fn bounds(&self, duration: f64) -> (f64, f64) {
+        match self {
+            Schedule::Constant { value } => (*value, *value),
+            Schedule::Ramp { .. } => {
+                let (a, b) = (self.eval(0.0), self.eval(duration));
+                (a.min(b), a.max(b))
+            }
+            Schedule::Table { t, value } => {
+                let mut lo = self.eval(0.0).min(self.eval(duration));
+                let mut hi = self.eval(0.0).max(self.eval(duration));
+                for (&tk, &vk) in t.iter().zip(value) {
+                    if (0.0..=duration).contains(&tk) {
+                        lo = lo.min(vk);
+                        hi = hi.max(vk);
+                    }
+                }
+                (lo, hi)
+            }
+            Schedule::Sine {
+                offset,
+                amplitude,
+                frequency,
+                ..
+            } => {
+                if frequency.abs() * duration >= 1.0 {
+                    return (offset - amplitude.abs(), offset + amplitude.abs());
+                }
+                // Less than a period: sample finely (the bound is then within 1e-4 of the
+                // amplitude).
+                let n = 1000;
+                let mut lo = f64::INFINITY;
+                let mut hi = f64::NEG_INFINITY;
+                for k in 0..=n {
+                    let v = self.eval(duration * k as f64 / n as f64);
+                    lo = lo.min(v);
+                    hi = hi.max(v);
+                }
+                (lo, hi)
+            }
+        }
+    }
+
     /// Checks the program; `field` names it in errors (e.g. `drive.thrust`).
     pub fn validate(&self, field: &str) -> Result<(), ScenarioError> {
         let finite = |name: &str, v: f64| -> Result<(), ScenarioError> {
@@ -165,6 +211,30 @@ mod tests {
         assert_eq!(p.eval(0.5), 1.0);
         assert_eq!(p.eval(2.0), 1.0);
         assert_eq!(p.eval(5.0), 0.0);
+    }
+
+    #[test]
+    fn bounds_cover_the_run() {
+        let r = Schedule::Ramp {
+            start: 0.05,
+            rate: 0.04,
+            t0: 1.0,
+            end: None,
+        };
+        assert_eq!(r.bounds(11.0), (0.05, 0.05 + 0.4));
+        let t = Schedule::Table {
+            t: vec![0.0, 2.0, 4.0],
+            value: vec![0.1, 0.9, 0.3],
+        };
+        assert_eq!(t.bounds(10.0), (0.1, 0.9));
+        assert_eq!(t.bounds(1.0), (0.1, 0.5));
+        let s = Schedule::Sine {
+            offset: 1.0,
+            amplitude: -2.0,
+            frequency: 1.0,
+            phase: 0.0,
+        };
+        assert_eq!(s.bounds(3.0), (-1.0, 3.0));
     }
 
     #[test]

@@ -65,6 +65,8 @@ fn tip_angulation_bends_the_bending_section_by_the_commanded_angle() {
     sc.scope.bending_section = Some(BendingSectionSpec {
         length: 0.1,
         bending_stiffness: 0.01,
+        max_up_down: None,
+        max_left_right: None,
     });
     let mut sim = Simulation::new(&sc).unwrap();
     let phi = 1.0;

@@ -22,6 +22,8 @@ pub fn curved_3d_colon() -> Scenario {
     sc.scope.bending_section = Some(BendingSectionSpec {
         length: 0.1,
         bending_stiffness: 0.01,
+        max_up_down: None,
+        max_left_right: None,
     });
     sc.colon.centreline = CentrelineSpec::Spline {
         points: vec![

@@ -276,6 +276,8 @@ impl PokeRig {
         sc.scope.bending_section = Some(BendingSectionSpec {
             length: 1.01 * lp,
             bending_stiffness: SCOPE_EI,
+            max_up_down: None,
+            max_left_right: None,
         });
         sc.colon.cap = false;
         sc.colon.funnel_length = self.funnel();

@@ -73,15 +73,7 @@ impl Chain {
             self.edges[j] = x[j + 1] - x[j];
             self.tangents[j] = self.edges[j].normalize();
         }
-        let mut u = perpendicular(axis, up);
-        let mut t_prev = *axis;
-        for j in 0..n {
-            u = parallel_transport(&u, &t_prev, &self.tangents[j]);
-            u = (u - self.tangents[j] * self.tangents[j].dot(&u)).normalize();
-            t_prev = self.tangents[j];
-            let th = theta[j];
-            self.frames[j] = u * th.cos() + self.tangents[j].cross(&u) * th.sin();
-        }
+        material_frames(&self.tangents, theta, up, axis, &mut self.frames);
         let total = (angulation_ud.powi(2) + angulation_lr.powi(2)).sqrt();
         for i in 0..n {
             let share = model.angulation_share[i];
@@ -96,6 +88,21 @@ impl Chain {
             let dir = (m2 * angulation_ud - m1 * angulation_lr) / total;
             self.rest_kappa[i] = dir * (2.0 * (0.5 * phi).tan());
         }
+    }
+}
+
+/// Material frame vector m1 of the first `frames.len()` segments of tangents `tangents`:
+/// the handle's `up` (made perpendicular to the insertion `axis`) parallel-transported along
+/// the chain, then rotated about each segment's tangent by its roll θ_j.
+pub fn material_frames(tangents: &[V3], theta: &[f64], up: &V3, axis: &V3, frames: &mut [V3]) {
+    let mut u = perpendicular(axis, up);
+    let mut t_prev = *axis;
+    for (j, m1) in frames.iter_mut().enumerate() {
+        u = parallel_transport(&u, &t_prev, &tangents[j]);
+        u = (u - tangents[j] * tangents[j].dot(&u)).normalize();
+        t_prev = tangents[j];
+        let th = theta[j];
+        *m1 = u * th.cos() + tangents[j].cross(&u) * th.sin();
     }
 }
 
