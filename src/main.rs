@@ -266,7 +266,7 @@ fn main() -> std::process::ExitCode {
         Command::CalibrateTarget { out } => calibrate_cmd::target(&out),
         Command::Scenario { action } => match action {
             ScenarioAction::Default => {
-                print!("{}", ves_physics::scenario::DEFAULT_SCENARIO_TOML);
+                print!("{}", ves_physics::scenario::FIG12_SCENARIO_TOML);
                 Ok(())
             }
             ScenarioAction::Check { file } => run_cmd::load_scenario(Some(&file)).map(|s| {

@@ -15,7 +15,7 @@ fn tmp(name: &str) -> std::path::PathBuf {
 #[test]
 fn run_writes_csv_and_prints_a_summary() {
     let text =
-        ves_physics::scenario::DEFAULT_SCENARIO_TOML.replace("duration = 60.0", "duration = 2.0");
+        ves_physics::scenario::FIG12_SCENARIO_TOML.replace("duration = 60.0", "duration = 2.0");
     assert!(
         text.contains("duration = 2.0"),
         "default scenario layout changed"
@@ -227,7 +227,7 @@ fn the_plot_check_rejects_a_blank_or_lineless_picture() {
 fn force_driven_summary_reports_the_colon_force_insertion_and_tip_and_writes_the_plot() {
     // Start in the bend so the colon pushes back within a short run.
     let text = every_step(
-        &ves_physics::scenario::DEFAULT_SCENARIO_TOML
+        &ves_physics::scenario::FIG12_SCENARIO_TOML
             .replace("duration = 60.0", "duration = 2.0")
             .replace("initial_depth = 0.02 ", "initial_depth = 0.25 "),
     );
@@ -333,7 +333,7 @@ fn motion_driven_summary_reports_handle_force_torque_contacts_and_the_largest_wa
 #[test]
 fn no_plot_writes_no_picture_and_a_png_out_is_refused() {
     let text =
-        ves_physics::scenario::DEFAULT_SCENARIO_TOML.replace("duration = 60.0", "duration = 0.1");
+        ves_physics::scenario::FIG12_SCENARIO_TOML.replace("duration = 60.0", "duration = 0.1");
     let (stdout, _, rows, png) = run_scenario(&text, "noplot", &["--no-plot"]);
     assert_eq!(rows.len(), 2);
     assert!(!png.exists(), "{} written with --no-plot", png.display());
@@ -349,7 +349,7 @@ fn no_plot_writes_no_picture_and_a_png_out_is_refused() {
 
 #[test]
 fn bad_scenario_is_rejected_with_the_field_named() {
-    let text = ves_physics::scenario::DEFAULT_SCENARIO_TOML
+    let text = ves_physics::scenario::FIG12_SCENARIO_TOML
         .replace("mu_kinetic = 0.2", "mu_kinetic = 0.9");
     let scen = tmp("bad.toml");
     std::fs::write(&scen, text).unwrap();
@@ -382,7 +382,7 @@ fn scenario_default_prints_the_embedded_scenario() {
 #[test]
 fn run_writes_node_positions_contact_vectors_and_the_scenario_beside_the_csv() {
     // Tip started at the bend: wall contact within the first second.
-    let text = ves_physics::scenario::DEFAULT_SCENARIO_TOML
+    let text = ves_physics::scenario::FIG12_SCENARIO_TOML
         .replace("duration = 60.0", "duration = 3.0")
         .replace("initial_depth = 0.02", "initial_depth = 0.16");
     assert!(text.contains("duration = 3.0") && text.contains("initial_depth = 0.16"));
@@ -455,7 +455,7 @@ fn run_writes_node_positions_contact_vectors_and_the_scenario_beside_the_csv() {
 
 /// The run CSV's path with the ves-viewer replay loader.
 fn short_run(name: &str) -> std::path::PathBuf {
-    let text = ves_physics::scenario::DEFAULT_SCENARIO_TOML
+    let text = ves_physics::scenario::FIG12_SCENARIO_TOML
         .replace("duration = 60.0", "duration = 1.0")
         .replace("initial_depth = 0.02", "initial_depth = 0.16");
     let scen = tmp(&format!("{name}.toml"));
@@ -671,7 +671,7 @@ fn deformable_colon_run_writes_the_colon_group_and_reports_the_stretch() {
 
 #[test]
 fn colon_output_group_needs_a_deformable_colon() {
-    let text = ves_physics::scenario::DEFAULT_SCENARIO_TOML
+    let text = ves_physics::scenario::FIG12_SCENARIO_TOML
         .replace("fields = [\"handle\",", "fields = [\"colon\", \"handle\",");
     assert!(text.contains("\"colon\", \"handle\""));
     let scen = tmp("rigid_colon_group.toml");

@@ -178,7 +178,7 @@ fn bad_run_files_are_refused_with_what_is_wrong() {
 fn a_scenario_that_does_not_fit_the_run_is_refused() {
     let (path, _) = write_run("mismatch", 2, true, false);
     let other = dir().join("other.toml");
-    let text = ves_physics::scenario::DEFAULT_SCENARIO_TOML.replace("segments = 5", "segments = 8");
+    let text = ves_physics::scenario::FIG12_SCENARIO_TOML.replace("segments = 5", "segments = 8");
     std::fs::write(&other, text).unwrap();
     let e = load_run(&path, Some(&other)).unwrap_err().to_string();
     assert!(e.contains("9 nodes") && e.contains("has 6"), "{e}");

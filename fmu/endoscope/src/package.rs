@@ -158,7 +158,7 @@ pub fn archive(library: &Path) -> Result<FmuArchive, PackageError> {
     .with_file(format!("documentation/{REFERENCE_CSV}"), reference_csv()?)
     .with_file(
         "resources/default.toml",
-        ves_physics::scenario::DEFAULT_SCENARIO_TOML,
+        ves_physics::scenario::FIG12_SCENARIO_TOML,
     );
     for (name, text) in EXAMPLE_SCENARIOS {
         a = a.with_file(format!("resources/{name}"), *text);

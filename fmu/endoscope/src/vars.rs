@@ -1295,7 +1295,7 @@ mod tests {
 
     #[test]
     fn scenario_exact_layout_has_no_padding() {
-        let text = ves_physics::scenario::DEFAULT_SCENARIO_TOML;
+        let text = ves_physics::scenario::FIG12_SCENARIO_TOML;
         let v = baked(text).unwrap();
         let nodes = default_scenario().scope.segments + 1;
         assert_eq!(v.layout.nodes, nodes);

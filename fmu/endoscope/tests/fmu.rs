@@ -429,7 +429,7 @@ fn solver_failure_is_discard() {
     let p = dir.join("one_iteration.toml");
     let text = format!(
         "{}\n[solver]\nmax_iterations = 1\n",
-        ves_physics::scenario::DEFAULT_SCENARIO_TOML
+        ves_physics::scenario::FIG12_SCENARIO_TOML
             .split("[solver]")
             .next()
             .unwrap()

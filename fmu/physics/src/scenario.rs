@@ -2,7 +2,7 @@
 //!
 //! All quantities are SI (m, s, N, rad, kg). Every table denies unknown fields, and
 //! [`Scenario::validate`] rejects out-of-range values with an error that names the
-//! field, the value and the allowed range. See `fmu/physics/scenarios/default.toml`
+//! field, the value and the allowed range. See `fmu/physics/scenarios/fig12.toml`
 //! for a documented example (it is the embedded default scenario).
 
 use serde::{Deserialize, Serialize};
@@ -10,8 +10,8 @@ use serde::{Deserialize, Serialize};
 use crate::error::ScenarioError;
 use crate::schedule::Schedule;
 
-/// The embedded default scenario: the VES paper's Fig. 12 setup.
-pub const DEFAULT_SCENARIO_TOML: &str = include_str!("../scenarios/default.toml");
+/// The VES paper's Fig. 12 scenario (embedded; the FMU's default scenario).
+pub const FIG12_SCENARIO_TOML: &str = include_str!("../scenarios/fig12.toml");
 
 /// Largest number of elements of a deformable colon.
 pub const MAX_COLON_ELEMENTS: usize = 4000;
@@ -772,7 +772,7 @@ impl Scenario {
     /// The embedded default (VES Fig. 12) scenario.
     #[must_use]
     pub fn default_fig12() -> Scenario {
-        Scenario::from_toml_str(DEFAULT_SCENARIO_TOML).expect("embedded default scenario is valid")
+        Scenario::from_toml_str(FIG12_SCENARIO_TOML).expect("embedded default scenario is valid")
     }
 
     /// Serializes back to TOML.
@@ -1246,6 +1246,6 @@ mod tests {
 
     #[test]
     fn default_scenario_parses() {
-        Scenario::from_toml_str(DEFAULT_SCENARIO_TOML).unwrap();
+        Scenario::from_toml_str(FIG12_SCENARIO_TOML).unwrap();
     }
 }

@@ -7,7 +7,7 @@
 
 use ves_physics::conic::layout::xdof;
 use ves_physics::contact::law::{stick_slip_mu, MIN_APPROACH_SPEED};
-use ves_physics::scenario::{FrictionLaw, NormalLaw, DEFAULT_SCENARIO_TOML};
+use ves_physics::scenario::{FrictionLaw, NormalLaw, FIG12_SCENARIO_TOML};
 use ves_physics::{ModelMode, Scenario, ScenarioError, Schedule, Simulation, StepOutputs};
 
 type V3 = nalgebra::Vector3<f64>;
@@ -475,7 +475,7 @@ fn kelvin_voigt_with_exponent_one_is_the_linear_law() {
 
 /// The default scenario with `lines` added to its `[contact]` table.
 fn with_contact(lines: &str) -> String {
-    DEFAULT_SCENARIO_TOML.replacen("[contact]\n", &format!("[contact]\n{lines}\n"), 1)
+    FIG12_SCENARIO_TOML.replacen("[contact]\n", &format!("[contact]\n{lines}\n"), 1)
 }
 
 fn invalid(text: &str) -> (String, String, String) {

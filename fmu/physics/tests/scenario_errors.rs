@@ -1,7 +1,7 @@
 //! Bad scenarios are rejected with an error naming the field, the value and the allowed
 //! range (one test per class of error).
 
-use ves_physics::scenario::DEFAULT_SCENARIO_TOML;
+use ves_physics::scenario::FIG12_SCENARIO_TOML;
 use ves_physics::{Scenario, ScenarioError};
 
 /// The default scenario with one `key = value` line of a `[table]` replaced.
@@ -9,7 +9,7 @@ fn with(table: &str, key: &str, value: &str) -> String {
     let mut out = String::new();
     let mut current = String::new();
     let mut replaced = false;
-    for line in DEFAULT_SCENARIO_TOML.lines() {
+    for line in FIG12_SCENARIO_TOML.lines() {
         let t = line.trim_start();
         if t.starts_with('[') {
             current = t.trim_matches(|c| c == '[' || c == ']').to_string();
@@ -40,7 +40,7 @@ fn invalid(text: &str) -> (String, String, String) {
 
 #[test]
 fn default_scenario_is_valid() {
-    Scenario::from_toml_str(DEFAULT_SCENARIO_TOML).unwrap();
+    Scenario::from_toml_str(FIG12_SCENARIO_TOML).unwrap();
 }
 
 #[test]
@@ -143,7 +143,7 @@ fn unknown_fields_are_denied() {
         Err(ScenarioError::Parse(msg)) => assert!(msg.contains("radius_mm"), "{msg}"),
         other => panic!("expected a parse error, got {other:?}"),
     }
-    let text = format!("{DEFAULT_SCENARIO_TOML}\n[colonoscope]\nx = 1\n");
+    let text = format!("{FIG12_SCENARIO_TOML}\n[colonoscope]\nx = 1\n");
     assert!(matches!(
         Scenario::from_toml_str(&text),
         Err(ScenarioError::Parse(_))
@@ -162,7 +162,7 @@ fn bad_hand_and_cap_laws_are_rejected() {
 
 #[test]
 fn fields_of_earlier_versions_name_what_replaced_them() {
-    let text = DEFAULT_SCENARIO_TOML.replace("[scope]\n", "[scope]\nthrust_damping = 100.0\n");
+    let text = FIG12_SCENARIO_TOML.replace("[scope]\n", "[scope]\nthrust_damping = 100.0\n");
     let (f, v, a) = invalid(&text);
     assert_eq!((f.as_str(), v.as_str()), ("scope.thrust_damping", "100.0"));
     assert!(a.contains("drive.hand_damping"), "{a}");

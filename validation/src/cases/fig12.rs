@@ -12,7 +12,7 @@ use crate::geom::{angle, curvature, norm, project, sub};
 use crate::plot::{draw_panels, Panel, Series, PALETTE};
 use crate::trace::Trace;
 
-/// The Fig. 12 scenario: the embedded default (`fmu/physics/scenarios/default.toml`).
+/// The Fig. 12 scenario: the embedded default (`fmu/physics/scenarios/fig12.toml`).
 #[must_use]
 pub fn scenario() -> Scenario {
     Scenario::default_fig12()

@@ -22,7 +22,7 @@ pub fn catalogue() -> Vec<CaseSpec> {
             40 s where it meets the bend of the \
             cubic-parabola centreline, the reactive force peaks there and decreases after the tip has turned \
             along the centreline (~40 s). No digitized curve: the paper gives no numeric parameters.",
-        scenario: Some("fmu/physics/scenarios/default.toml (embedded default)"),
+        scenario: Some("fmu/physics/scenarios/fig12.toml (embedded default)"),
         fast: true,
         cost: 30,
         run: fig12::run,
@@ -33,7 +33,7 @@ pub fn catalogue() -> Vec<CaseSpec> {
         reference: "Ikuta et al., VES paper Fig. 12(a): \"The thick line represents the endoscope and the \
             successive circles depict shape of the colon. The straight thin lines spreading from each joint \
             are the reactive force vectors.\" Rendered from the same run as `fig12`.",
-        scenario: Some("fmu/physics/scenarios/default.toml (embedded default)"),
+        scenario: Some("fmu/physics/scenarios/fig12.toml (embedded default)"),
         fast: true,
         cost: 29,
         run: fig12_picture::run,
@@ -106,7 +106,7 @@ pub fn catalogue() -> Vec<CaseSpec> {
         title: "Solver cross-check: Clarabel vs cvxpy + ECOS on sampled conic programs",
         reference: "Independent interior-point solver (ECOS through cvxpy, Python venv of scripts/setup-venv.sh) \
             on the programs exported by Simulation::last_problem(); objective, primal and impulses within 1e-5 relative.",
-        scenario: Some("fmu/physics/scenarios/default.toml and validation/cases/convergence.toml (N = 20)"),
+        scenario: Some("fmu/physics/scenarios/fig12.toml and validation/cases/convergence.toml (N = 20)"),
         fast: false,
         cost: 20,
         run: crosscheck::run,
