@@ -29,11 +29,15 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a scenario (default: the embedded VES Fig. 12 scenario), write results as CSV and a
-    /// plot beside it (results.csv → results.png), and summarize what happened.
+    /// Run a scenario (default: the main job, the embedded adult colonoscopy with the scripted
+    /// expert), write results as CSV and a plot beside it (results.csv → results.png), and
+    /// summarize what happened, with the trainee metrics.
     Run {
-        /// Scenario TOML file; omitted = embedded default.
+        /// Scenario TOML file; omitted = the embedded case of --case.
         scenario: Option<PathBuf>,
+        /// Embedded case (`ves scenario list`): adult (default), adult_novice, fig12.
+        #[arg(long, conflicts_with = "scenario")]
+        case: Option<String>,
         /// Output CSV file (the plot goes beside it, with the extension .png).
         #[arg(long, default_value = "results.csv")]
         out: PathBuf,
@@ -182,8 +186,12 @@ enum Command {
 
 #[derive(Subcommand)]
 enum ScenarioAction {
-    /// Print the embedded default scenario (documented TOML).
+    /// Print the main job's scenario, the embedded adult colonoscopy (documented TOML).
     Default,
+    /// List the embedded cases.
+    List,
+    /// Print an embedded case's scenario (TOML).
+    Show { case: String },
     /// Parse and validate a scenario file.
     Check { file: PathBuf },
 }
@@ -193,6 +201,7 @@ fn main() -> std::process::ExitCode {
     let r = match cli.command {
         Command::Run {
             scenario,
+            case,
             out,
             quiet,
             no_plot,
@@ -200,6 +209,7 @@ fn main() -> std::process::ExitCode {
             pace,
         } => run_cmd::run(
             scenario.as_deref(),
+            case.as_deref(),
             &out,
             quiet,
             !no_plot,
@@ -266,10 +276,19 @@ fn main() -> std::process::ExitCode {
         Command::CalibrateTarget { out } => calibrate_cmd::target(&out),
         Command::Scenario { action } => match action {
             ScenarioAction::Default => {
-                print!("{}", ves_physics::scenario::FIG12_SCENARIO_TOML);
+                print!("{}", ves_physics::scenario::ADULT_SCENARIO_TOML);
                 Ok(())
             }
-            ScenarioAction::Check { file } => run_cmd::load_scenario(Some(&file)).map(|s| {
+            ScenarioAction::List => {
+                for (name, what) in ves_physics::scenario::CASES {
+                    println!("{name:14} {what}");
+                }
+                Ok(())
+            }
+            ScenarioAction::Show { case } => ves_physics::Scenario::case_toml(&case)
+                .map(|t| print!("{t}"))
+                .map_err(anyhow::Error::from),
+            ScenarioAction::Check { file } => run_cmd::load_scenario(Some(&file), None).map(|s| {
                 println!("{}: ok ({})", file.display(), s.name);
             }),
         },

@@ -16,10 +16,14 @@ use crate::csv_out::{self, CsvWriter};
 use crate::run_plot::Recorder;
 use crate::run_stats::{RunStats, TipArc};
 
-/// Loads a scenario file, or the embedded default when `path` is `None`.
-pub fn load_scenario(path: Option<&Path>) -> Result<Scenario> {
+/// Loads a scenario file, or the embedded case `case` (default: the main job, `adult`) when
+/// `path` is `None`.
+pub fn load_scenario(path: Option<&Path>, case: Option<&str>) -> Result<Scenario> {
     match path {
-        None => Ok(Scenario::default_fig12()),
+        None => {
+            let name = case.unwrap_or(ves_physics::scenario::CASES[0].0);
+            Scenario::case(name).with_context(|| format!("embedded case {name}"))
+        }
         Some(p) => {
             let text = std::fs::read_to_string(p)
                 .with_context(|| format!("cannot read scenario {}", p.display()))?;
@@ -60,13 +64,14 @@ pub fn plot_path(csv: &Path) -> Result<PathBuf> {
 /// streams to a monitor at `live`, and prints the summary.
 pub fn run(
     path: Option<&Path>,
+    case: Option<&str>,
     out: &Path,
     quiet: bool,
     plot: bool,
     live: Option<&str>,
     pace: Option<f64>,
 ) -> Result<()> {
-    let scenario = load_scenario(path)?;
+    let scenario = load_scenario(path, case)?;
     let png = if plot { Some(plot_path(out)?) } else { None };
     let mut runner = Runner::new(&scenario)?;
     let pace = pace.unwrap_or(if live.is_some() { 1.0 } else { 0.0 });
@@ -78,7 +83,13 @@ pub fn run(
         Some(addr) => {
             let source = format!(
                 "ves run {}",
-                path.map_or("(default scenario)".to_owned(), |p| p.display().to_string())
+                path.map_or_else(
+                    || format!(
+                        "--case {}",
+                        case.unwrap_or(ves_physics::scenario::CASES[0].0)
+                    ),
+                    |p| p.display().to_string(),
+                )
             );
             let scene = ves_live::capture::scene_of(&runner.sim, &source);
             let p = Publisher::start(addr, scene, ves_live::DEFAULT_RATE_HZ)?;
@@ -126,7 +137,10 @@ pub fn run(
     let mut tip = TipArc::default();
     let o = runner.sim.outputs();
     let tip_s = tip.of(runner.sim.tube(), o);
-    let inp = runner.sim.inputs_at(o.time);
+    let mut inp = runner.sim.inputs_at(o.time);
+    if runner.expert().is_some() {
+        inp.insertion_depth = runner.sim.insertion_depth();
+    }
     let mut stats = RunStats::new(scenario.drive.mode, o, tip_s, &inp);
     let mut recorder = png.as_ref().map(|_| Recorder::new(&runner.sim, total));
     if let Some(r) = recorder.as_mut() {
@@ -141,7 +155,8 @@ pub fn run(
         let steps = runner.summary().steps;
         let out = runner.sim.outputs();
         let tip_s = tip.of(runner.sim.tube(), out);
-        let inp = runner.sim.inputs_at(out.time);
+        // The inputs the step used (a scripted expert's, or the schedules').
+        let inp = runner.sim.state().drive;
         stats.record(out, tip_s, &inp);
         if let Some(r) = recorder.as_mut() {
             r.record(steps, out, tip_s, &inp, runner.done());
@@ -198,6 +213,21 @@ pub fn run(
         s.steps, scenario.internal_step, s.sim_time
     )?;
     stats.write_physics(&mut o, n_nodes)?;
+    if let Some(e) = runner.expert() {
+        match e.reached_at() {
+            Some(t) => writeln!(
+                o,
+                "expert        reached the cecum at t = {t:.2} s after {} loop reduction(s)",
+                e.reductions()
+            )?,
+            None => writeln!(
+                o,
+                "expert        did NOT reach the cecum within {} s ({} loop reduction(s))",
+                scenario.duration,
+                e.reductions()
+            )?,
+        }
+    }
     if n_colon_nodes > 0 {
         stats.write_colon(&mut o, n_colon_nodes, runner.sim.stats().relayouts)?;
     }

@@ -302,10 +302,15 @@ impl Expert {
                 )
             },
         );
+        // Start from where the scope is (the drive's initial depth and roll), not from the
+        // schedules the expert replaces.
+        let mut inputs = sim.inputs_at(sim.time());
+        inputs.insertion_depth = sim.insertion_depth();
+        inputs.roll_angle = sim.state().theta[0];
         Expert {
             spec: spec.clone(),
             phase: Phase::Advance,
-            inputs: sim.inputs_at(0.0),
+            inputs,
             hint: None,
             stall: 0.0,
             allowed_push: spec.push_limit,
@@ -329,6 +334,15 @@ impl Expert {
     #[must_use]
     pub fn reductions(&self) -> u32 {
         self.reductions
+    }
+
+    /// When the tip reached the target [s], if it did.
+    #[must_use]
+    pub fn reached_at(&self) -> Option<f64> {
+        match self.phase {
+            Phase::Done { since } => Some(since),
+            _ => None,
+        }
     }
 
     /// Whether the program has reached the target and held it.

@@ -13,6 +13,30 @@ use crate::schedule::Schedule;
 /// The VES paper's Fig. 12 scenario (embedded; the FMU's default scenario).
 pub const FIG12_SCENARIO_TOML: &str = include_str!("../scenarios/fig12.toml");
 
+/// The main job: a scripted expert colonoscopy of an adult colon (`ves run` without a
+/// scenario).
+pub const ADULT_SCENARIO_TOML: &str = include_str!("../scenarios/adult_colonoscopy.toml");
+
+/// The novice of the adult colonoscopy: an overlay on [`ADULT_SCENARIO_TOML`] whose
+/// top-level keys and tables replace the adult case's.
+pub const ADULT_NOVICE_OVERLAY_TOML: &str = include_str!("../scenarios/adult_novice.toml");
+
+/// The embedded cases by name, with a one-line description; the first is the main job.
+pub const CASES: &[(&str, &str)] = &[
+    (
+        "adult",
+        "scripted expert colonoscopy to the cecum: 1.69 m colonoscope, 1.47 m deformable adult colon (the main job)",
+    ),
+    (
+        "adult_novice",
+        "the adult colon with a novice's steady push, no steering, torque or loop reduction",
+    ),
+    (
+        "fig12",
+        "the VES paper's Fig. 12: a 5-link scope pushed by a constant thrust into a cubic-parabola colon",
+    ),
+];
+
 /// Largest number of elements of a deformable colon.
 pub const MAX_COLON_ELEMENTS: usize = 4000;
 
@@ -557,6 +581,19 @@ const REMOVED_FIELDS: &[(&str, &str, &str)] = &[
     ),
 ];
 
+/// `base` with every top-level key of `over` replacing the base's (a table whole).
+fn overlay(base: &str, over: &str) -> Result<String, ScenarioError> {
+    let parse = |t: &str| {
+        t.parse::<toml::Table>()
+            .map_err(|e| ScenarioError::Parse(e.to_string()))
+    };
+    let mut b = parse(base)?;
+    for (k, v) in parse(over)? {
+        b.insert(k, v);
+    }
+    Ok(toml::to_string_pretty(&b).expect("a parsed table serializes"))
+}
+
 /// Reports a field of an earlier scenario version with what replaced it (rather than
 /// serde's bare "unknown field").
 fn check_removed_fields(text: &str) -> Result<(), ScenarioError> {
@@ -769,10 +806,33 @@ impl Scenario {
         Ok(s)
     }
 
-    /// The embedded default (VES Fig. 12) scenario.
+    /// The embedded VES Fig. 12 scenario (the FMU's default).
     #[must_use]
     pub fn default_fig12() -> Scenario {
         Scenario::from_toml_str(FIG12_SCENARIO_TOML).expect("embedded default scenario is valid")
+    }
+
+    /// The TOML text of the embedded case `name` (one of [`CASES`]); an overlay case is
+    /// written out merged.
+    pub fn case_toml(name: &str) -> Result<String, ScenarioError> {
+        match name {
+            "adult" => Ok(ADULT_SCENARIO_TOML.to_string()),
+            "adult_novice" => overlay(ADULT_SCENARIO_TOML, ADULT_NOVICE_OVERLAY_TOML),
+            "fig12" => Ok(FIG12_SCENARIO_TOML.to_string()),
+            _ => Err(ScenarioError::Invalid {
+                field: "case".into(),
+                value: format!("{name:?}"),
+                allowed: format!(
+                    "one of {:?}",
+                    CASES.iter().map(|(n, _)| *n).collect::<Vec<_>>()
+                ),
+            }),
+        }
+    }
+
+    /// The embedded case `name` (one of [`CASES`]).
+    pub fn case(name: &str) -> Result<Scenario, ScenarioError> {
+        Scenario::from_toml_str(&Scenario::case_toml(name)?)
     }
 
     /// Serializes back to TOML.
@@ -1247,5 +1307,45 @@ mod tests {
     #[test]
     fn default_scenario_parses() {
         Scenario::from_toml_str(FIG12_SCENARIO_TOML).unwrap();
+    }
+
+    #[test]
+    fn every_case_parses_and_the_novice_replaces_the_drive_only() {
+        for (name, _) in CASES {
+            Scenario::case(name).unwrap_or_else(|e| panic!("case {name}: {e}"));
+        }
+        let adult = Scenario::case("adult").unwrap();
+        let novice = Scenario::case("adult_novice").unwrap();
+        assert!(adult.drive.expert.is_some() && novice.drive.expert.is_none());
+        assert_eq!(adult.scope, novice.scope);
+        assert_eq!(adult.colon, novice.colon);
+        assert_eq!(adult.contact, novice.contact);
+        let err = Scenario::case("adult_expert").unwrap_err().to_string();
+        assert!(
+            err.contains("adult_novice") && err.contains("fig12"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn insertion_beyond_the_scope_is_rejected() {
+        let text = ADULT_SCENARIO_TOML.to_string();
+        let over = "[drive]\nmode = \"motion\"\ninsertion = { kind = \"ramp\", start = 0.05, rate = 0.05 }\n";
+        let err = Scenario::from_toml_str(&overlay(&text, over).unwrap())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("drive.insertion") && err.contains("scope.length"),
+            "{err}"
+        );
+        let over =
+            "[drive]\nmode = \"motion\"\nangulation_ud = { kind = \"constant\", value = 3.5 }\n";
+        let err = Scenario::from_toml_str(&overlay(&text, over).unwrap())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("drive.angulation_ud") && err.contains("stop"),
+            "{err}"
+        );
     }
 }
