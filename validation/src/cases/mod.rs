@@ -1,5 +1,6 @@
 //! The case catalogue.
 
+pub mod adult;
 pub mod analytic_cases;
 pub mod convergence;
 pub mod crosscheck;
@@ -15,6 +16,18 @@ use crate::case::CaseSpec;
 #[must_use]
 pub fn catalogue() -> Vec<CaseSpec> {
     vec![CaseSpec {
+        name: "adult",
+        title: "Adult colonoscopy (the main job): scripted expert and novice against real handle forces",
+        reference: "Appleyard et al. 2000 (handle forces in real colonoscopy: peak push 43 N, pushes above \
+            9.8 N only ~5 % of the time): the scripted expert must reach the cecum inside that envelope, the \
+            novice's steady push must leave it (miss the cecum, exceed 43 N, or push above 9.8 N at least \
+            twice as long). Colon and scope values and their sources are in the scenario file.",
+        scenario: Some("fmu/physics/scenarios/adult_colonoscopy.toml and adult_novice.toml (embedded cases adult, adult_novice)"),
+        fast: false,
+        cost: 60,
+        run: adult::run,
+    },
+    CaseSpec {
         name: "fig12",
         title: "VES Fig. 12: constant-thrust insertion, position and reactive force",
         reference: "Ikuta, Takeichi and Namiki 1998, \"Virtual Endoscope System with Force Sensation\" \
