@@ -349,8 +349,8 @@ fn no_plot_writes_no_picture_and_a_png_out_is_refused() {
 
 #[test]
 fn bad_scenario_is_rejected_with_the_field_named() {
-    let text = ves_physics::scenario::FIG12_SCENARIO_TOML
-        .replace("mu_kinetic = 0.2", "mu_kinetic = 0.9");
+    let text =
+        ves_physics::scenario::FIG12_SCENARIO_TOML.replace("mu_kinetic = 0.2", "mu_kinetic = 0.9");
     let scen = tmp("bad.toml");
     std::fs::write(&scen, text).unwrap();
     let out = ves()

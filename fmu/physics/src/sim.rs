@@ -525,7 +525,8 @@ impl Simulation {
                 continue;
             }
             let e = g.cn[0];
-            let start = if g.ceta < 0.5 { e.saturating_sub(1) } else { e };
+            // Centre the window on the element's nearer end (the foot's side).
+            let start = (e + usize::from(g.ceta >= 0.5)).saturating_sub((COLON_WINDOW - 1) / 2);
             self.state.colon_window[sl] = start.min(n_cn - COLON_WINDOW);
             changed = true;
         }
