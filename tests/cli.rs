@@ -377,6 +377,27 @@ fn scenario_default_prints_the_embedded_scenario() {
     ves_physics::Scenario::from_toml_str(&text).unwrap();
 }
 
+#[test]
+fn scenario_list_names_the_cases_and_an_unknown_case_is_refused_with_them() {
+    let out = ves().args(["scenario", "list"]).output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    for name in ["adult", "adult_novice", "fig12"] {
+        assert!(text.lines().any(|l| l.starts_with(name)), "{text}");
+        let shown = ves().args(["scenario", "show", name]).output().unwrap();
+        assert!(shown.status.success(), "show {name}");
+        ves_physics::Scenario::from_toml_str(&String::from_utf8(shown.stdout).unwrap()).unwrap();
+    }
+    let out = ves()
+        .args(["run", "--case", "adult_expert", "--out"])
+        .arg(tmp("nocase.csv"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("adult_expert") && err.contains("adult_novice"), "{err}");
+}
+
 /// The default output carries what the monitor replays: node positions, per-node contact
 /// force vectors with stick/slip, and the scenario beside the CSV (colon geometry).
 #[test]

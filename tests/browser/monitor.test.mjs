@@ -83,9 +83,9 @@ function readCsv(file) {
   return { header, rows, col };
 }
 
-/** The default scenario with some `key = value` lines replaced. */
+/** The Fig. 12 scenario (the FMU's default) with some `key = value` lines replaced. */
 async function scenario(name, replace) {
-  let text = await run(["scenario", "default"]);
+  let text = await run(["scenario", "show", "fig12"]);
   for (const [from, to] of replace) {
     assert.ok(text.includes(from), `default scenario lacks ${from}`);
     text = text.replace(from, to);

@@ -93,7 +93,7 @@ from ves_scenario import default_with_duration  # noqa: E402  (tests/python help
 with tempfile.TemporaryDirectory() as d:
     scen = os.path.join(d, "scenario.toml")
     with open(scen, "w") as f:
-        f.write(default_with_duration(subprocess.check_output([VES, "scenario", "default"], text=True), stop))
+        f.write(default_with_duration(subprocess.check_output([VES, "scenario", "show", "fig12"], text=True), stop))
     csv = os.path.join(d, "run.csv")
     _, t_run = timed(subprocess.run, [VES, "run", scen, "--out", csv, "--quiet"], check=True,
                      stdout=subprocess.DEVNULL)

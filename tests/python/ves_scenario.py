@@ -1,4 +1,4 @@
-"""Helper: the default scenario TOML with its duration replaced (for `ves run`)."""
+"""Helper: a scenario TOML (the Fig. 12 case, the FMU's default) with its duration replaced (for `ves run`)."""
 import re
 
 
