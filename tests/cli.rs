@@ -395,7 +395,10 @@ fn scenario_list_names_the_cases_and_an_unknown_case_is_refused_with_them() {
         .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("adult_expert") && err.contains("adult_novice"), "{err}");
+    assert!(
+        err.contains("adult_expert") && err.contains("adult_novice"),
+        "{err}"
+    );
 }
 
 /// The default output carries what the monitor replays: node positions, per-node contact

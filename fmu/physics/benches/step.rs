@@ -80,6 +80,7 @@ fn deformable(segments: usize, elements: usize) -> Scenario {
     let mut sc = curved(segments);
     sc.colon.body = Some(ColonBodySpec {
         elements,
+        compression_stiffness: None,
         axial_stiffness: 500.0,
         bending_stiffness: 0.0025,
         mass_per_length: 0.0,

@@ -2,7 +2,8 @@
 //!
 //! ```text
 //!  y₀ … y_M      node positions (3 DOFs each), y₀ at the anus; element e between y_e, y_{e+1}
-//!  E_c = Σ_e ½ (EA/L_e)(|y_{e+1} − y_e| − L_e)²                       axial
+//!  E_c = Σ_e ½ (EA_±/L_e)(|y_{e+1} − y_e| − L_e)²                      axial (EA_+ stretched,
+//!                                                                     EA_− shortened)
 //!      + Σ_i ½ (EI/L̄_i)(|κb_i| − |κ̄b_i|)²,  κb_i = 2 e_{i−1}×e_i/(|e_{i−1}||e_i| + e_{i−1}·e_i)
 //!      + Σ_i ½ k_i |y_i − y_i⁰|²                                      tethers (mesentery)
 //!  D_c:  drag c ℓ_i per node, axial viscosity c_a/L_e, bending viscosity c_b/L̄_i,
@@ -41,8 +42,10 @@ pub struct ColonBody {
     pub rest_s: Vec<f64>,
     /// Rest chord length of each element [m].
     pub rest_len: Vec<f64>,
-    /// Axial spring EA/L_e [N/m] and viscosity c_a/L_e [N·s/m] per element.
+    /// Axial spring EA/L_e [N/m] (stretched) and viscosity c_a/L_e [N·s/m] per element.
     pub axial_k: Vec<f64>,
+    /// Axial spring of a shortened element EA_−/L_e [N/m] (the wall's pleating).
+    pub axial_kc: Vec<f64>,
     pub axial_c: Vec<f64>,
     /// Bending spring EI/L̄_i [N·m] and viscosity c_b/L̄_i per node (0 at the two ends).
     pub bend_k: Vec<f64>,
@@ -72,6 +75,8 @@ impl ColonBody {
         let rest: Vec<V3> = rest_s.iter().map(|&s| tube.point_at(s).0).collect();
         let rest_len: Vec<f64> = (0..m).map(|e| (rest[e + 1] - rest[e]).norm()).collect();
         let axial_k = rest_len.iter().map(|l| spec.axial_stiffness / l).collect();
+        let ea_c = spec.compression_stiffness.unwrap_or(spec.axial_stiffness);
+        let axial_kc = rest_len.iter().map(|l| ea_c / l).collect();
         let axial_c = rest_len.iter().map(|l| spec.axial_damping / l).collect();
         let mut bend_k = vec![0.0; m + 1];
         let mut bend_c = vec![0.0; m + 1];
@@ -125,6 +130,7 @@ impl ColonBody {
             rest_s,
             rest_len,
             axial_k,
+            axial_kc,
             axial_c,
             bend_k,
             bend_c,
@@ -176,7 +182,7 @@ impl ColonBody {
             let d = y[e + 1] - y[e];
             let len = d.norm();
             let t = d / len;
-            let k = self.axial_k[e];
+            let k = self.axial_spring(e, len);
             let tension = k * (len - self.rest_len[e]);
             add(f, e, &(t * tension));
             add(f, e + 1, &(t * -tension));
@@ -259,13 +265,26 @@ impl ColonBody {
         }
     }
 
+    /// Axial spring of element `e` at chord length `len`: EA_+/L_e stretched, EA_−/L_e
+    /// shortened (the energy ½ k (len − L)² is then convex and C¹ at the rest length; a step
+    /// takes the spring of its start).
+    #[must_use]
+    pub fn axial_spring(&self, e: usize, len: f64) -> f64 {
+        if len < self.rest_len[e] {
+            self.axial_kc[e]
+        } else {
+            self.axial_k[e]
+        }
+    }
+
     /// Elastic energy (axial + bending + tethers) of positions `y` [J].
     #[must_use]
     pub fn elastic_energy(&self, y: &[V3]) -> f64 {
         let m = self.n_el;
         let mut e = 0.0;
         for el in 0..m {
-            e += 0.5 * self.axial_k[el] * ((y[el + 1] - y[el]).norm() - self.rest_len[el]).powi(2);
+            let len = (y[el + 1] - y[el]).norm();
+            e += 0.5 * self.axial_spring(el, len) * (len - self.rest_len[el]).powi(2);
         }
         for i in 1..m {
             let (kb, _, _) = curvature_binormal(&(y[i] - y[i - 1]), &(y[i + 1] - y[i]));

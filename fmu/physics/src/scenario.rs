@@ -186,8 +186,14 @@ pub struct ColonSpec {
 pub struct ColonBodySpec {
     /// Number of beam elements along the colon.
     pub elements: usize,
-    /// Axial rigidity EA [N].
+    /// Axial rigidity EA [N] (stretched).
     pub axial_stiffness: f64,
+    /// Axial rigidity of a shortened colon [N]: the wall pleats (folds) under axial
+    /// compression and shortens at a small fraction of the force that stretches it, which is
+    /// what lets a withdrawal gather a mobile segment onto the scope. Absent: equal to
+    /// `axial_stiffness`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub compression_stiffness: Option<f64>,
     /// Flexural rigidity EI [N·m²].
     pub bending_stiffness: f64,
     /// Mass per unit length [kg/m] (lumped at the nodes; inertia in dynamic mode, weight
@@ -1090,6 +1096,16 @@ impl Scenario {
         }
         positive(&format!("{F}.axial_stiffness"), b.axial_stiffness)?;
         positive(&format!("{F}.bending_stiffness"), b.bending_stiffness)?;
+        if let Some(c) = b.compression_stiffness {
+            positive(&format!("{F}.compression_stiffness"), c)?;
+            if c > b.axial_stiffness {
+                return Err(ScenarioError::invalid(
+                    format!("{F}.compression_stiffness"),
+                    c,
+                    format!("<= {F}.axial_stiffness ({})", b.axial_stiffness),
+                ));
+            }
+        }
         non_negative(&format!("{F}.mass_per_length"), b.mass_per_length)?;
         non_negative(&format!("{F}.drag"), b.drag)?;
         non_negative(&format!("{F}.axial_damping"), b.axial_damping)?;

@@ -30,6 +30,7 @@ fn tether_range(s_from: f64, s_to: f64, k: f64, c: f64) -> TetherSpec {
 fn body(elements: usize, ea: f64, ei: f64) -> ColonBodySpec {
     ColonBodySpec {
         elements,
+        compression_stiffness: None,
         axial_stiffness: ea,
         bending_stiffness: ei,
         mass_per_length: 0.0,
@@ -93,6 +94,46 @@ fn free_colon_beam_under_a_tip_load_matches_the_cantilever() {
         (r50 / r100 - 2.0).abs() <= 0.4,
         "first order: {r50} / {r100}"
     );
+}
+
+/// Pleating: the straight colon clamped at the anus, an axial load on its far end. Pulled, its
+/// free length L lengthens by F L / EA; pushed (F below the Euler load of the straight, unperturbed column),
+/// it shortens by F L / EA_−, the compression stiffness (0.1 % each; the Gauss–Newton step
+/// takes the spring of its start, so the run goes on until it is at rest).
+#[test]
+fn colon_lengthens_by_its_axial_stiffness_and_shortens_by_its_compression_stiffness() {
+    let (ea, ea_c, f) = (200.0, 10.0, 0.05);
+    let change = |load: f64| {
+        // Clamped by its first two nodes (element 0 held); EI 0.05 N·m²: the clamped-free
+        // column's Euler load π²EI/(4L²) is 0.6 N, 12× F.
+        let mut b = body(10, ea, 0.05);
+        b.anchors.push(anchor_node(1));
+        b.compression_stiffness = Some(ea_c);
+        let sc = lone_colon(b);
+        let mut sim = Simulation::new(&sc).unwrap();
+        let cb = sim.colon_body().unwrap().clone();
+        let last = cb.n_el;
+        let axis = (cb.rest[last] - cb.rest[0]).normalize();
+        sim.set_colon_external_force(last, axis * load);
+        for _ in 0..400 {
+            sim.step_scripted(sc.internal_step).unwrap();
+        }
+        let y = &sim.outputs().colon_nodes;
+        let len = (y[last] - y[1]).dot(&axis);
+        (
+            len - (cb.rest[last] - cb.rest[1]).norm(),
+            cb.rest_s[last] - cb.rest_s[1],
+        )
+    };
+    let (stretch, l) = change(f);
+    let (shorten, _) = change(-f);
+    eprintln!(
+        "axial: {stretch:.6e} m pulled (closed form {:.6e}), {shorten:.6e} m pushed ({:.6e})",
+        f * l / ea,
+        -f * l / ea_c
+    );
+    assert!((stretch / (f * l / ea) - 1.0).abs() <= 1e-3, "{stretch}");
+    assert!((shorten / (-f * l / ea_c) - 1.0).abs() <= 1e-3, "{shorten}");
 }
 
 /// A tethered node between two anchored neighbours, loaded sideways: it moves load /
@@ -288,6 +329,12 @@ fn bad_colon_bodies_are_rejected_with_the_field_named() {
     let mut sc = base();
     sc.colon.body.as_mut().unwrap().drag = 0.0;
     expect_field(&sc, "colon.body.drag");
+    let mut sc = base();
+    sc.colon.body.as_mut().unwrap().compression_stiffness = Some(600.0);
+    expect_field(&sc, "colon.body.compression_stiffness");
+    let mut sc = base();
+    sc.colon.body.as_mut().unwrap().compression_stiffness = Some(0.0);
+    expect_field(&sc, "colon.body.compression_stiffness");
     // Anchors: none at the anus; a node beyond the colon; both selectors; an inverted range.
     let mut sc = base();
     sc.colon.body.as_mut().unwrap().anchors = vec![anchor_node(3)];

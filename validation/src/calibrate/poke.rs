@@ -290,6 +290,7 @@ impl PokeRig {
         };
         sc.colon.body = Some(ColonBodySpec {
             elements: self.elements,
+            compression_stiffness: None,
             axial_stiffness: params.axial_stiffness,
             bending_stiffness: params.bending_stiffness,
             mass_per_length: 0.0,
