@@ -10,6 +10,7 @@
 //!  data      sim.rs        Simulation: scenario, ScopeModel, Tube, State; Workspace apart
 //!  scope/    mod.rs        discretization (graded segments, per-joint stiffness, masses)
 //!            chain.rs      chain mechanics: frames, elastic forces f, step matrix H, energies
+//!  anatomy/                patient centrelines with radius: CSV, JSON, VTK .vtp (bytes in)
 //!  colon.rs                the tube: guide + centreline + radius, nearest-point search
 //!  colon_body.rs           the deformable, anchored colon: beam elements, anchors, tethers
 //!  contact/  law.rs        the contact law (wall stiffness, damping, friction): one home
@@ -118,6 +119,7 @@
 // one index); iterator rewrites would obscure them.
 #![allow(clippy::needless_range_loop)]
 
+pub mod anatomy;
 pub mod colon;
 pub mod colon_body;
 pub mod conic;
