@@ -419,7 +419,7 @@ impl Endoscope {
                 .iter()
                 .find(|p| self.cfg.colon[**p as usize].is_some() && field.starts_with(p.field()))
                 .map(|p| format!(" (set by the parameter {})", p.name())),
-            ScenarioError::Parse(_) => None,
+            ScenarioError::Parse(_) | ScenarioError::Anatomy(_) => None,
         };
         ModelError::error(format!("scenario: {e}{}", by.unwrap_or_default()))
     }

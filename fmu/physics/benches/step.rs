@@ -87,11 +87,13 @@ fn deformable(segments: usize, elements: usize) -> Scenario {
         axial_damping: 0.0,
         bending_damping: 0.0,
         anchors: vec![AnchorSpec {
+            segment: None,
             node: None,
             s_from: Some(0.0),
             s_to: Some(0.1),
         }],
         tethers: vec![TetherSpec {
+            segment: None,
             node: None,
             s_from: Some(0.1),
             s_to: Some(10.0),

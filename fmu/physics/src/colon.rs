@@ -53,7 +53,16 @@ fn v(p: &[f64; 3]) -> V3 {
     V3::new(p[0], p[1], p[2])
 }
 
-/// Samples a centreline spec into a polyline starting at its first point.
+/// Length of a centreline as the tube samples it [m]; `None` for an anatomy file not yet
+/// resolved.
+#[must_use]
+pub fn centreline_length(spec: &CentrelineSpec, ds: f64) -> Option<f64> {
+    let pts = sample_centreline(spec, ds);
+    (pts.len() >= 2).then(|| pts.windows(2).map(|w| (w[1] - w[0]).norm()).sum())
+}
+
+/// Samples a centreline spec into a polyline starting at its first point (empty for an
+/// unresolved anatomy file).
 fn sample_centreline(spec: &CentrelineSpec, ds: f64) -> Vec<V3> {
     let n_for = |len: f64| ((len / ds).ceil() as usize).max(1);
     let mut pts: Vec<V3> = Vec::new();
@@ -158,6 +167,7 @@ fn sample_centreline(spec: &CentrelineSpec, ds: f64) -> Vec<V3> {
                 push(end + t * *tail, &mut pts);
             }
         }
+        CentrelineSpec::Anatomy { .. } => {}
         CentrelineSpec::Helix {
             lead,
             radius,
@@ -188,9 +198,17 @@ fn sample_centreline(spec: &CentrelineSpec, ds: f64) -> Vec<V3> {
 impl Tube {
     /// Builds the tube from a validated colon spec. `scope_radius` sets the guide radius,
     /// `guide_length` how far the guide extends backwards from the anus [m].
+    ///
+    /// # Panics
+    /// On a `kind = "anatomy"` centreline that [`crate::Scenario::resolve_files`] has not
+    /// resolved ([`crate::Simulation::new`] refuses those with an error first).
     #[must_use]
     pub fn new(spec: &ColonSpec, scope_radius: f64, guide_length: f64) -> Tube {
         let colon = sample_centreline(&spec.centreline, spec.sample_spacing);
+        assert!(
+            colon.len() >= 2 && spec.radius != RadiusSpec::Anatomy,
+            "Tube::new: an unresolved anatomy file (call Scenario::resolve_files first)"
+        );
         let axis = (colon[1] - colon[0]).normalize();
         let origin = colon[0];
         // Guide: straight backward extension, sampled coarsely (it is straight).
@@ -294,6 +312,7 @@ impl Tube {
     pub fn colon_radius(&self, s: f64) -> f64 {
         match &self.radius {
             RadiusSpec::Constant { value } => *value,
+            RadiusSpec::Anatomy => unreachable!("Tube::new refuses an unresolved anatomy radius"),
             RadiusSpec::Table { s: ss, value } => {
                 if s <= ss[0] {
                     return value[0];
@@ -486,6 +505,7 @@ mod tests {
         ColonSpec {
             centreline: c,
             radius: RadiusSpec::Constant { value: 0.02 },
+            segments: Vec::new(),
             cap: true,
             guide_clearance: 5e-4,
             funnel_length: 0.02,

@@ -27,7 +27,7 @@
 use crate::colon::Tube;
 use crate::conic::layout::Layout;
 use crate::geometry::{curvature_binormal, M3, V3};
-use crate::scenario::{ColonBodySpec, ModelMode, Scenario};
+use crate::scenario::{ColonBodySpec, ModelMode, Scenario, SegmentSpec};
 use crate::sparse::scatter_upper;
 
 /// The discretized colon body (constant data; the positions are in the state).
@@ -63,9 +63,10 @@ pub struct ColonBody {
 }
 
 impl ColonBody {
-    /// The body of a validated spec along the rigid tube's colon centreline (s ∈ [0, s_end]).
+    /// The body of a validated spec along the rigid tube's colon centreline (s ∈ [0, s_end]);
+    /// `segments` are the colon's named segments that anchors and tethers may name.
     #[must_use]
-    pub fn new(spec: &ColonBodySpec, tube: &Tube) -> ColonBody {
+    pub fn new(spec: &ColonBodySpec, segments: &[SegmentSpec], tube: &Tube) -> ColonBody {
         let m = spec.elements;
         let s_end = tube.s_end();
         let rest_s: Vec<f64> = (0..=m).map(|k| s_end * k as f64 / m as f64).collect();
@@ -92,12 +93,24 @@ impl ColonBody {
         let node_mass = node_len.iter().map(|l| l * spec.mass_per_length).collect();
         let drag_c = node_len.iter().map(|l| l * spec.drag).collect();
         let in_range = |i: usize, a: f64, z: f64| rest_s[i] >= a - 1e-12 && rest_s[i] <= z + 1e-12;
+        // A named segment stands for its arc-length range (validated to exist).
+        let range = |s_from: Option<f64>, s_to: Option<f64>, segment: &Option<String>| match (
+            s_from, s_to, segment,
+        ) {
+            (Some(lo), Some(hi), _) => Some((lo, hi)),
+            (_, _, Some(name)) => segments
+                .iter()
+                .find(|g| &g.name == name)
+                .map(|g| (g.s_from, g.s_to)),
+            _ => None,
+        };
         let mut fixed = vec![false; m + 1];
         for a in &spec.anchors {
+            let r = range(a.s_from, a.s_to, &a.segment);
             for (i, f) in fixed.iter_mut().enumerate() {
-                *f |= match (a.node, a.s_from, a.s_to) {
-                    (Some(n), _, _) => n == i,
-                    (None, Some(lo), Some(hi)) => in_range(i, lo, hi),
+                *f |= match (a.node, r) {
+                    (Some(n), _) => n == i,
+                    (None, Some((lo, hi))) => in_range(i, lo, hi),
                     _ => false,
                 };
             }
@@ -105,13 +118,14 @@ impl ColonBody {
         let mut tether_k = vec![0.0; m + 1];
         let mut tether_c = vec![0.0; m + 1];
         for t in &spec.tethers {
+            let r = range(t.s_from, t.s_to, &t.segment);
             for i in 0..=m {
-                match (t.node, t.s_from, t.s_to) {
-                    (Some(n), _, _) if n == i => {
+                match (t.node, r) {
+                    (Some(n), _) if n == i => {
                         tether_k[i] += t.stiffness.unwrap_or(0.0);
                         tether_c[i] += t.damping.unwrap_or(0.0);
                     }
-                    (None, Some(lo), Some(hi)) if in_range(i, lo, hi) => {
+                    (None, Some((lo, hi))) if in_range(i, lo, hi) => {
                         tether_k[i] += t.stiffness_per_length.unwrap_or(0.0) * node_len[i];
                         tether_c[i] += t.damping_per_length.unwrap_or(0.0) * node_len[i];
                     }

@@ -2,6 +2,8 @@
 
 use thiserror::Error;
 
+use crate::anatomy::AnatomyError;
+
 /// A scenario (or parameter set) that cannot be simulated.
 #[derive(Debug, Clone, Error, PartialEq)]
 pub enum ScenarioError {
@@ -15,6 +17,9 @@ pub enum ScenarioError {
         value: String,
         allowed: String,
     },
+    /// A file the scenario names (a patient centreline) cannot be read or used.
+    #[error("{0}")]
+    Anatomy(#[from] AnatomyError),
 }
 
 impl ScenarioError {

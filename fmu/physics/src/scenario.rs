@@ -7,6 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::anatomy::{self, AnatomyError, Format, ImportOptions, Problem, Units};
 use crate::error::ScenarioError;
 use crate::schedule::Schedule;
 
@@ -128,8 +129,14 @@ pub struct ColonSpec {
     /// The centreline S(r) = 0 (eq. 5). It starts at the anus; the insertion axis is its
     /// initial tangent.
     pub centreline: CentrelineSpec,
-    /// Lumen radius R = φ(s) (eq. 6), s = arc length from the anus [m].
+    /// Lumen radius R = φ(s) (eq. 6), s = arc length from the anus [m]. May be left out with
+    /// a `kind = "anatomy"` centreline: the radius then comes from the same file.
+    #[serde(default = "anatomy_radius")]
     pub radius: RadiusSpec,
+    /// Named stretches of the colon by arc length (`[[colon.segments]]`), which the anchors
+    /// and tethers of `[colon.body]` may name instead of a node or an arc-length range.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub segments: Vec<SegmentSpec>,
     /// Close the far end with a flat cap (the cecum).
     #[serde(default = "yes")]
     pub cap: bool,
@@ -146,6 +153,20 @@ pub struct ColonSpec {
     /// moves under the contact forces (see [`crate::colon_body`]). Absent: a rigid tube.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub body: Option<ColonBodySpec>,
+}
+
+fn anatomy_radius() -> RadiusSpec {
+    RadiusSpec::Anatomy
+}
+
+/// A named stretch of the colon: rest arc length from the anus in [s_from, s_to] [m].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SegmentSpec {
+    /// Unique name (`rectum`, `sigmoid`, …).
+    pub name: String,
+    pub s_from: f64,
+    pub s_to: f64,
 }
 
 /// The deformable colon centreline: `elements` beam elements of equal rest length along the
@@ -181,7 +202,8 @@ pub struct ColonBodySpec {
     pub tethers: Vec<TetherSpec>,
 }
 
-/// Fixed colon nodes: node `node`, or every node with rest arc length in [s_from, s_to].
+/// Fixed colon nodes: node `node`, every node with rest arc length in [s_from, s_to], or every
+/// node of the named `segment` (one of `colon.segments`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AnchorSpec {
@@ -191,12 +213,14 @@ pub struct AnchorSpec {
     pub s_from: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub s_to: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub segment: Option<String>,
 }
 
 /// A tether toward the rest position: on node `node` with `stiffness` [N/m] and `damping`
-/// [N·s/m], or on every node with rest arc length in [s_from, s_to] with
-/// `stiffness_per_length` [N/m²] and `damping_per_length` [N·s/m²] times the node's
-/// tributary length of colon. Tethers on the same node add up.
+/// [N·s/m], or on every node with rest arc length in [s_from, s_to] (or of the named
+/// `segment`) with `stiffness_per_length` [N/m²] and `damping_per_length` [N·s/m²] times the
+/// node's tributary length of colon. Tethers on the same node add up.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TetherSpec {
@@ -206,6 +230,8 @@ pub struct TetherSpec {
     pub s_from: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub s_to: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub segment: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stiffness: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -265,6 +291,38 @@ pub enum CentrelineSpec {
         pitch: f64,
         turns: f64,
     },
+    /// A patient centreline with its lumen radius from a file (`.csv`, `.json` or VTK `.vtp`;
+    /// formats in [`crate::anatomy`]), in `units` (`m` or `mm`; a JSON file may carry its
+    /// own), optionally smoothed (Gaussian of standard deviation `smoothing` [m] in arc
+    /// length) and resampled at `spacing` [m]. [`Scenario::resolve_files`] reads it and puts
+    /// the explicit `curve` (`spline`, default, or `polyline`) in its place, and a radius
+    /// `table` in place of `radius = { kind = "anatomy" }` (the default with this kind), so a
+    /// resolved scenario is self-contained. [`crate::Simulation::new`] refuses an unresolved
+    /// one.
+    Anatomy {
+        /// File name; relative names are resolved by the caller's reader (the `ves` CLI and
+        /// the FMU: relative to the scenario file's directory).
+        file: String,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        units: Option<Units>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        spacing: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        smoothing: Option<f64>,
+        #[serde(default, skip_serializing_if = "is_default")]
+        curve: AnatomyCurve,
+    },
+}
+
+/// The explicit centreline an anatomy file resolves to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AnatomyCurve {
+    /// `kind = "spline"` through the (processed) points.
+    #[default]
+    Spline,
+    /// `kind = "polyline"` through the (processed) points.
+    Polyline,
 }
 
 /// Lumen radius profile.
@@ -279,6 +337,9 @@ pub enum RadiusSpec {
         s: Vec<f64>,
         value: Vec<f64>,
     },
+    /// The lumen radius of a `kind = "anatomy"` centreline's file (replaced by a `table` when
+    /// the file is resolved).
+    Anatomy,
 }
 
 /// Contact law (eqs. 8–11), per metre of scope: see [`crate::contact::law`].
@@ -713,6 +774,7 @@ impl Scenario {
                 funnel_length: 1e-3,
                 sample_spacing: 2e-3,
                 body: None,
+                segments: Vec::new(),
             },
             contact: ContactSpec {
                 wall_stiffness: 1e4,
@@ -765,6 +827,59 @@ impl Scenario {
     /// Serializes back to TOML.
     pub fn to_toml_string(&self) -> String {
         toml::to_string_pretty(self).expect("scenario serializes")
+    }
+
+    /// The file of a `kind = "anatomy"` centreline not yet read by [`Self::resolve_files`].
+    #[must_use]
+    pub fn unresolved_file(&self) -> Option<&str> {
+        match &self.colon.centreline {
+            CentrelineSpec::Anatomy { file, .. } => Some(file),
+            _ => None,
+        }
+    }
+
+    /// Reads the files the scenario names through `read` (a `kind = "anatomy"` centreline:
+    /// `read(file)` gives its bytes, or a message why not) and puts their content in their
+    /// place: the centreline becomes the explicit `spline` or `polyline` of the imported,
+    /// processed points, and `radius = { kind = "anatomy" }` a `table` of the imported radius
+    /// by arc length. Then validates the result. A scenario without files is only validated.
+    pub fn resolve_files(
+        &mut self,
+        read: &dyn Fn(&str) -> Result<Vec<u8>, String>,
+    ) -> Result<(), ScenarioError> {
+        if let CentrelineSpec::Anatomy {
+            file,
+            units,
+            spacing,
+            smoothing,
+            curve,
+        } = &self.colon.centreline
+        {
+            let bytes = read(file).map_err(|e| AnatomyError {
+                file: file.clone(),
+                problem: Problem::Read(e),
+            })?;
+            let a = anatomy::import(
+                file,
+                &bytes,
+                &ImportOptions {
+                    units: *units,
+                    spacing: *spacing,
+                    smoothing: *smoothing,
+                },
+            )?;
+            if self.colon.radius == RadiusSpec::Anatomy {
+                self.colon.radius = RadiusSpec::Table {
+                    s: a.arc_lengths(),
+                    value: a.radius.clone(),
+                };
+            }
+            self.colon.centreline = match curve {
+                AnatomyCurve::Spline => CentrelineSpec::Spline { points: a.points },
+                AnatomyCurve::Polyline => CentrelineSpec::Polyline { points: a.points },
+            };
+        }
+        self.validate()
     }
 
     /// Checks every value; the error names the field, the value and the allowed range.
@@ -825,7 +940,19 @@ impl Scenario {
         positive("colon.funnel_length", co.funnel_length)?;
         positive("colon.sample_spacing", co.sample_spacing)?;
         self.validate_centreline()?;
+        self.validate_segments()?;
         match &co.radius {
+            RadiusSpec::Anatomy => {
+                if self.unresolved_file().is_none() {
+                    return Err(ScenarioError::Invalid {
+                        field: "colon.radius".into(),
+                        value: "kind = \"anatomy\" (or no radius given)".into(),
+                        allowed: "a `constant` or `table` radius; `anatomy` only with a \
+                                  kind = \"anatomy\" centreline, whose file has the radius"
+                            .into(),
+                    });
+                }
+            }
             RadiusSpec::Constant { value } => {
                 positive("colon.radius.value", *value)?;
                 if *value <= sc.radius {
@@ -965,14 +1092,16 @@ impl Scenario {
             ));
         }
         let n_nodes = b.elements + 1;
-        // Node / range selectors shared by anchors and tethers.
+        // Node / range / segment selectors shared by anchors and tethers.
+        let segments = &self.colon.segments;
         let selector = |field: &str,
                         node: Option<usize>,
                         s_from: Option<f64>,
-                        s_to: Option<f64>|
+                        s_to: Option<f64>,
+                        segment: Option<&str>|
          -> Result<(), ScenarioError> {
-            match (node, s_from, s_to) {
-                (Some(i), None, None) => {
+            match (node, s_from, s_to, segment) {
+                (Some(i), None, None, None) => {
                     if i >= n_nodes {
                         return Err(ScenarioError::invalid(
                             format!("{field}.node"),
@@ -982,7 +1111,7 @@ impl Scenario {
                     }
                     Ok(())
                 }
-                (None, Some(a), Some(z)) => {
+                (None, Some(a), Some(z), None) => {
                     non_negative(&format!("{field}.s_from"), a)?;
                     if !(z.is_finite() && z >= a) {
                         return Err(ScenarioError::invalid(
@@ -993,17 +1122,42 @@ impl Scenario {
                     }
                     Ok(())
                 }
+                (None, None, None, Some(name)) => {
+                    if segments.iter().any(|g| g.name == name) {
+                        Ok(())
+                    } else {
+                        let known: Vec<&str> = segments.iter().map(|g| g.name.as_str()).collect();
+                        Err(ScenarioError::Invalid {
+                            field: format!("{field}.segment"),
+                            value: format!("{name:?}"),
+                            allowed: format!("a name of colon.segments: {known:?}"),
+                        })
+                    }
+                }
                 _ => Err(ScenarioError::Invalid {
                     field: field.to_string(),
-                    value: format!("node = {node:?}, s_from = {s_from:?}, s_to = {s_to:?}"),
-                    allowed: "either `node` or both `s_from` and `s_to`".into(),
+                    value: format!(
+                        "node = {node:?}, s_from = {s_from:?}, s_to = {s_to:?}, segment = \
+                         {segment:?}"
+                    ),
+                    allowed: "either `node`, or both `s_from` and `s_to`, or `segment`".into(),
                 }),
             }
         };
         let mut first_fixed = false;
         for (k, a) in b.anchors.iter().enumerate() {
-            selector(&format!("{F}.anchors[{k}]"), a.node, a.s_from, a.s_to)?;
-            first_fixed |= a.node == Some(0) || a.s_from.is_some_and(|s| s <= 0.0);
+            selector(
+                &format!("{F}.anchors[{k}]"),
+                a.node,
+                a.s_from,
+                a.s_to,
+                a.segment.as_deref(),
+            )?;
+            let from = a.s_from.or_else(|| {
+                let name = a.segment.as_deref()?;
+                segments.iter().find(|g| g.name == name).map(|g| g.s_from)
+            });
+            first_fixed |= a.node == Some(0) || from.is_some_and(|s| s <= 0.0);
         }
         if !first_fixed {
             return Err(ScenarioError::Invalid {
@@ -1014,7 +1168,7 @@ impl Scenario {
         }
         for (k, t) in b.tethers.iter().enumerate() {
             let field = format!("{F}.tethers[{k}]");
-            selector(&field, t.node, t.s_from, t.s_to)?;
+            selector(&field, t.node, t.s_from, t.s_to, t.segment.as_deref())?;
             let (kname, dname, kv, dv, other) = if t.node.is_some() {
                 (
                     "stiffness",
@@ -1055,6 +1209,48 @@ impl Scenario {
             };
             non_negative(&format!("{field}.{kname}"), kv)?;
             non_negative(&format!("{field}.{dname}"), dv.unwrap_or(0.0))?;
+        }
+        Ok(())
+    }
+
+    /// Named segments: unique names, 0 <= s_from < s_to, inside the colon (to 1 mm or 0.1 %
+    /// beyond its sampled far end; checked once an anatomy file is resolved).
+    fn validate_segments(&self) -> Result<(), ScenarioError> {
+        let co = &self.colon;
+        let length = crate::colon::centreline_length(&co.centreline, co.sample_spacing);
+        for (k, g) in co.segments.iter().enumerate() {
+            let field = format!("colon.segments[{k}]");
+            if g.name.trim().is_empty() {
+                return Err(ScenarioError::Invalid {
+                    field: format!("{field}.name"),
+                    value: format!("{:?}", g.name),
+                    allowed: "a non-empty name".into(),
+                });
+            }
+            if let Some(j) = co.segments[..k].iter().position(|h| h.name == g.name) {
+                return Err(ScenarioError::Invalid {
+                    field: format!("{field}.name"),
+                    value: format!("{:?}", g.name),
+                    allowed: format!("a name not used before (colon.segments[{j}] has it)"),
+                });
+            }
+            non_negative(&format!("{field}.s_from"), g.s_from)?;
+            if !(g.s_to.is_finite() && g.s_to > g.s_from) {
+                return Err(ScenarioError::invalid(
+                    format!("{field}.s_to"),
+                    g.s_to,
+                    format!("> {field}.s_from ({})", g.s_from),
+                ));
+            }
+            if let Some(len) = length {
+                if g.s_to > len + (1e-3f64).max(1e-3 * len) {
+                    return Err(ScenarioError::invalid(
+                        format!("{field}.s_to"),
+                        g.s_to,
+                        format!("<= the colon's length ({len:.4} m)"),
+                    ));
+                }
+            }
         }
         Ok(())
     }
@@ -1137,6 +1333,27 @@ impl Scenario {
                 positive("colon.centreline.radius", *radius)?;
                 positive("colon.centreline.pitch", *pitch)?;
                 positive("colon.centreline.turns", *turns)
+            }
+            CentrelineSpec::Anatomy {
+                file,
+                spacing,
+                smoothing,
+                ..
+            } => {
+                if Format::from_name(file).is_none() {
+                    return Err(ScenarioError::Invalid {
+                        field: "colon.centreline.file".into(),
+                        value: format!("{file:?}"),
+                        allowed: "a .csv, .json or .vtp file".into(),
+                    });
+                }
+                if let Some(ds) = spacing {
+                    positive("colon.centreline.spacing", *ds)?;
+                }
+                if let Some(w) = smoothing {
+                    non_negative("colon.centreline.smoothing", *w)?;
+                }
+                Ok(())
             }
         }
     }

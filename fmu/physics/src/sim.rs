@@ -177,6 +177,15 @@ impl Simulation {
     /// Builds a simulation from a scenario (validated here again).
     pub fn new(scenario: &Scenario) -> Result<Simulation, ScenarioError> {
         scenario.validate()?;
+        if let Some(file) = scenario.unresolved_file() {
+            return Err(ScenarioError::Invalid {
+                field: "colon.centreline".into(),
+                value: format!("kind = \"anatomy\", file = {file:?} (not read)"),
+                allowed: "a resolved scenario: Scenario::resolve_files reads the file first \
+                          (the `ves` CLI and the FMU do so when they load a scenario file)"
+                    .into(),
+            });
+        }
         let model = ScopeModel::new(&scenario.scope);
         let len = model.length();
         let mut tube = Tube::new(&scenario.colon, scenario.scope.radius, len + 0.05);
@@ -187,7 +196,7 @@ impl Simulation {
             .colon
             .body
             .as_ref()
-            .map(|b| ColonBody::new(b, &tube));
+            .map(|b| ColonBody::new(b, &scenario.colon.segments, &tube));
         if let Some(b) = &body {
             tube = tube.with_colon_nodes(&b.rest);
         }

@@ -9,6 +9,7 @@ use ves_physics::{Scenario, ScenarioError, Schedule, Simulation};
 
 fn anchor_node(i: usize) -> AnchorSpec {
     AnchorSpec {
+        segment: None,
         node: Some(i),
         s_from: None,
         s_to: None,
@@ -17,6 +18,7 @@ fn anchor_node(i: usize) -> AnchorSpec {
 
 fn tether_range(s_from: f64, s_to: f64, k: f64, c: f64) -> TetherSpec {
     TetherSpec {
+        segment: None,
         node: None,
         s_from: Some(s_from),
         s_to: Some(s_to),
@@ -110,6 +112,7 @@ fn tethered_node_under_a_static_load_displaces_load_over_stiffness() {
         }
     }
     b.tethers.push(TetherSpec {
+        segment: None,
         node: Some(5),
         s_from: None,
         s_to: None,
@@ -209,6 +212,7 @@ fn contact_forces_on_scope_and_colon_balance_at_every_step() {
     let mut b = body(40, 50.0, 0.0025);
     b.drag = 0.5;
     b.anchors.push(AnchorSpec {
+        segment: None,
         node: None,
         s_from: Some(0.0),
         s_to: Some(0.04),
@@ -302,6 +306,7 @@ fn bad_colon_bodies_are_rejected_with_the_field_named() {
     expect_field(&sc, "colon.body.anchors[1].node");
     let mut sc = base();
     sc.colon.body.as_mut().unwrap().anchors.push(AnchorSpec {
+        segment: None,
         node: Some(2),
         s_from: Some(0.1),
         s_to: None,
@@ -309,6 +314,7 @@ fn bad_colon_bodies_are_rejected_with_the_field_named() {
     expect_field(&sc, "colon.body.anchors[1]");
     let mut sc = base();
     sc.colon.body.as_mut().unwrap().anchors.push(AnchorSpec {
+        segment: None,
         node: None,
         s_from: Some(0.3),
         s_to: Some(0.1),
@@ -353,6 +359,7 @@ fn soft_bend() -> Scenario {
     b.axial_damping = 0.5;
     b.bending_damping = 1e-4;
     b.anchors.push(AnchorSpec {
+        segment: None,
         node: None,
         s_from: Some(0.0),
         s_to: Some(0.04),

@@ -285,6 +285,7 @@ impl PokeRig {
             node: Some(i),
             s_from: None,
             s_to: None,
+            segment: None,
         };
         sc.colon.body = Some(ColonBodySpec {
             elements: self.elements,

@@ -4,8 +4,8 @@ use super::{Anatomy, Problem};
 
 /// Reads the columns x, y, z, r (or radius) by the header's names; other columns are ignored.
 pub(super) fn parse(bytes: &[u8]) -> Result<Anatomy, Problem> {
-    let text = std::str::from_utf8(bytes)
-        .map_err(|e| Problem::Parse(format!("not UTF-8 text: {e}")))?;
+    let text =
+        std::str::from_utf8(bytes).map_err(|e| Problem::Parse(format!("not UTF-8 text: {e}")))?;
     let mut lines = text
         .lines()
         .enumerate()
@@ -50,7 +50,9 @@ pub(super) fn parse(bytes: &[u8]) -> Result<Anatomy, Problem> {
                 ))
             })?;
             cell.trim_matches('"').parse::<f64>().map_err(|_| {
-                Problem::Parse(format!("line {line}, column `{name}`: {cell:?} is not a number"))
+                Problem::Parse(format!(
+                    "line {line}, column `{name}`: {cell:?} is not a number"
+                ))
             })
         };
         a.points

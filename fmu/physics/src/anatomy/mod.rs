@@ -99,6 +99,9 @@ impl Format {
 /// What is wrong with an anatomy file.
 #[derive(Debug, Clone, Error, PartialEq)]
 pub enum Problem {
+    /// The file cannot be read (the reader's message).
+    #[error("cannot read: {0}")]
+    Read(String),
     /// The bytes cannot be read as the format (syntax, missing element, wrong length).
     #[error("does not parse: {0}")]
     Parse(String),
@@ -193,9 +196,8 @@ pub fn import(name: &str, bytes: &[u8], opts: &ImportOptions) -> Result<Anatomy,
 
 /// Parses bytes of a format into metres (no checks beyond the format's own).
 pub fn parse(format: Format, bytes: &[u8], units: Option<Units>) -> Result<Anatomy, Problem> {
-    let need_units = || {
-        units.ok_or_else(|| Problem::Units("not given (say `m` or `mm`)".to_string()))
-    };
+    let need_units =
+        || units.ok_or_else(|| Problem::Units("not given (say `m` or `mm`)".to_string()));
     let (raw, units) = match format {
         Format::Csv => (csv::parse(bytes)?, need_units()?),
         Format::Vtp => (vtp::parse(bytes)?, need_units()?),
@@ -269,8 +271,7 @@ fn check_basic(a: &Anatomy) -> Result<(), Problem> {
         });
     }
     for index in 1..a.points.len() {
-        if dist(&a.points[index], &a.points[index - 1]) <= 1e-12 * (1.0 + norm(&a.points[index]))
-        {
+        if dist(&a.points[index], &a.points[index - 1]) <= 1e-12 * (1.0 + norm(&a.points[index])) {
             return Err(Problem::DuplicatePoint {
                 index,
                 point: a.points[index],
@@ -346,7 +347,9 @@ impl Anatomy {
         }
         if opts.smoothing.is_some_and(|s| s > 0.0) || opts.spacing.is_some() {
             check_basic(&a)?;
-            a.check_self_approach(" (after smoothing/resampling; indices of the processed points)")?;
+            a.check_self_approach(
+                " (after smoothing/resampling; indices of the processed points)",
+            )?;
         }
         Ok(a)
     }

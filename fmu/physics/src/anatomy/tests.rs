@@ -99,13 +99,19 @@ fn json_units_of_the_file_and_conflict() {
 #[test]
 fn error_no_radius_column_csv() {
     let p = problem("n.csv", b"x,y,z,d\n0,0,0,1\n1,0,0,1\n2,0,0,1\n");
-    assert!(matches!(&p, Problem::NoRadius(m) if m.contains("`r` or `radius`")), "{p}");
+    assert!(
+        matches!(&p, Problem::NoRadius(m) if m.contains("`r` or `radius`")),
+        "{p}"
+    );
 }
 
 #[test]
 fn error_no_radius_array_json() {
     let p = problem("n.json", br#"{"points": [[0,0,0],[1,0,0],[2,0,0]]}"#);
-    assert!(matches!(&p, Problem::NoRadius(m) if m.contains("\"radius\"")), "{p}");
+    assert!(
+        matches!(&p, Problem::NoRadius(m) if m.contains("\"radius\"")),
+        "{p}"
+    );
 }
 
 #[test]
@@ -127,10 +133,23 @@ fn error_no_radius_array_vtp_names_the_array() {
 
 #[test]
 fn error_nan_names_point_and_coordinate() {
-    let p = problem("nan.csv", &csv_of(&["0,0,0,20", "10,nan,0,20", "20,0,0,20"]));
+    let p = problem(
+        "nan.csv",
+        &csv_of(&["0,0,0,20", "10,nan,0,20", "20,0,0,20"]),
+    );
     assert!(matches!(p, Problem::NonFinite { what: "y", index: 1, value } if value.is_nan()));
     let p = problem("inf.csv", &csv_of(&["0,0,0,20", "10,0,0,inf", "20,0,0,20"]));
-    assert!(matches!(p, Problem::NonFinite { what: "radius", index: 1, .. }), "{p}");
+    assert!(
+        matches!(
+            p,
+            Problem::NonFinite {
+                what: "radius",
+                index: 1,
+                ..
+            }
+        ),
+        "{p}"
+    );
 }
 
 #[test]
@@ -143,14 +162,29 @@ fn error_fewer_than_three_points() {
 #[test]
 fn error_radius_not_positive() {
     let p = problem("r.csv", &csv_of(&["0,0,0,20", "10,0,0,0", "20,0,0,20"]));
-    assert_eq!(p, Problem::NonPositiveRadius { index: 1, value: 0.0 });
+    assert_eq!(
+        p,
+        Problem::NonPositiveRadius {
+            index: 1,
+            value: 0.0
+        }
+    );
     let p = problem("r.csv", &csv_of(&["0,0,0,20", "10,0,0,20", "20,0,0,-3"]));
-    assert_eq!(p, Problem::NonPositiveRadius { index: 2, value: -3.0 });
+    assert_eq!(
+        p,
+        Problem::NonPositiveRadius {
+            index: 2,
+            value: -3.0
+        }
+    );
 }
 
 #[test]
 fn error_duplicate_consecutive_points() {
-    let p = problem("d.csv", &csv_of(&["0,0,0,20", "10,0,0,20", "10,0,0,21", "20,0,0,20"]));
+    let p = problem(
+        "d.csv",
+        &csv_of(&["0,0,0,20", "10,0,0,20", "10,0,0,21", "20,0,0,20"]),
+    );
     assert_eq!(
         p,
         Problem::DuplicatePoint {
@@ -184,7 +218,10 @@ fn error_centreline_through_its_own_lumen() {
         panic!("{p}")
     };
     assert!(j > i && s_j - s_i > std::f64::consts::PI * 0.04);
-    assert!((distance - 0.03).abs() < 1e-6 || distance < 0.04, "{distance}");
+    assert!(
+        (distance - 0.03).abs() < 1e-6 || distance < 0.04,
+        "{distance}"
+    );
     // 50 mm apart (more than the 40 mm sum) is fine.
     let rows2: Vec<String> = rows.iter().map(|r| r.replace(",30,", ",50,")).collect();
     let refs: Vec<&str> = rows2.iter().map(String::as_str).collect();
@@ -193,7 +230,10 @@ fn error_centreline_through_its_own_lumen() {
 
 #[test]
 fn error_vtp_malformed_and_unsupported() {
-    let p = problem("x.vtp", b"<VTKFile type=\"UnstructuredGrid\"><UnstructuredGrid/></VTKFile>");
+    let p = problem(
+        "x.vtp",
+        b"<VTKFile type=\"UnstructuredGrid\"><UnstructuredGrid/></VTKFile>",
+    );
     assert!(matches!(p, Problem::Unsupported(_)), "{p}");
     let p = problem("x.vtp", b"<VTKFile type=\"PolyData\"><PolyData><Piece");
     assert!(matches!(p, Problem::Parse(_)), "{p}");
@@ -244,7 +284,12 @@ fn resampling_keeps_the_length() {
     };
     let b = a.resampled(0.005);
     let rel = (b.length() - a.length()).abs() / a.length();
-    assert!(rel < 2e-4, "length {} vs {} ({rel:e})", b.length(), a.length());
+    assert!(
+        rel < 2e-4,
+        "length {} vs {} ({rel:e})",
+        b.length(),
+        a.length()
+    );
     let s = b.arc_lengths();
     for k in 1..s.len() {
         let ds = s[k] - s[k - 1];
@@ -281,13 +326,19 @@ fn smoothing_a_noisy_circle_reduces_curvature_noise() {
     let n = 628;
     let mut state = 12345u64;
     let mut noise = || {
-        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 1e-3
     };
     let pts: Vec<[f64; 3]> = (0..n)
         .map(|k| {
             let t = 2.0 * std::f64::consts::PI * 0.98 * k as f64 / n as f64;
-            [0.2 * t.sin() + noise(), 0.2 * (1.0 - t.cos()) + noise(), noise()]
+            [
+                0.2 * t.sin() + noise(),
+                0.2 * (1.0 - t.cos()) + noise(),
+                noise(),
+            ]
         })
         .collect();
     let a = Anatomy {
@@ -306,7 +357,11 @@ fn smoothing_a_noisy_circle_reduces_curvature_noise() {
     // The radius is smoothed too, and the ends stay put.
     let rn = |x: &Anatomy| {
         let m = x.radius[30..n - 30].iter().sum::<f64>() / (n - 60) as f64;
-        (x.radius[30..n - 30].iter().map(|r| (r - m).powi(2)).sum::<f64>() / (n - 60) as f64)
+        (x.radius[30..n - 30]
+            .iter()
+            .map(|r| (r - m).powi(2))
+            .sum::<f64>()
+            / (n - 60) as f64)
             .sqrt()
     };
     assert!(rn(&b) < rn(&a) / 3.0, "{} vs {}", rn(&b), rn(&a));

@@ -51,10 +51,7 @@ fn attrs_of(e: &BytesStart) -> Result<BTreeMap<String, String>, Problem> {
     let mut m = BTreeMap::new();
     for a in e.attributes() {
         let a = a.map_err(|err| Problem::Parse(format!("XML attribute: {err}")))?;
-        m.insert(
-            a.key.as_ref().to_string(),
-            a.value.to_string(),
-        );
+        m.insert(a.key.as_ref().to_string(), a.value.to_string());
     }
     Ok(m)
 }
@@ -124,9 +121,7 @@ fn read_doc(bytes: &[u8]) -> Result<Doc, Problem> {
                     doc.little_endian = match a.get("byte_order").map(String::as_str) {
                         None | Some("LittleEndian") => true,
                         Some("BigEndian") => false,
-                        Some(o) => {
-                            return Err(Problem::Unsupported(format!("byte_order=\"{o}\"")))
-                        }
+                        Some(o) => return Err(Problem::Unsupported(format!("byte_order=\"{o}\""))),
                     };
                     doc.header_word = match a.get("header_type").map(String::as_str) {
                         None | Some("UInt32") => 4,
@@ -199,7 +194,9 @@ fn read_doc(bytes: &[u8]) -> Result<Doc, Problem> {
         }
     }
     if !seen_root {
-        return Err(Problem::Parse("no <VTKFile> element (not a VTK XML file)".into()));
+        return Err(Problem::Parse(
+            "no <VTKFile> element (not a VTK XML file)".into(),
+        ));
     }
     if pieces == 0 {
         return Err(Problem::Parse("no <PolyData><Piece> element".into()));
@@ -243,7 +240,10 @@ fn values(doc: &Doc, a: &DataArray, offsets: &[usize]) -> Result<Vec<f64>, Probl
         "binary" => decode_base64(doc, a.text.as_bytes()),
         "appended" => {
             let (enc, data) = doc.appended.as_ref().ok_or_else(|| {
-                Problem::Parse(format!("{}: format=\"appended\" but no <AppendedData>", what()))
+                Problem::Parse(format!(
+                    "{}: format=\"appended\" but no <AppendedData>",
+                    what()
+                ))
             })?;
             let off: usize = a
                 .attr("offset")
@@ -269,7 +269,9 @@ fn values(doc: &Doc, a: &DataArray, offsets: &[usize]) -> Result<Vec<f64>, Probl
                         .min(data.len());
                     decode_base64(doc, &data[off..end])
                 }
-                e => Err(Problem::Unsupported(format!("AppendedData encoding=\"{e}\""))),
+                e => Err(Problem::Unsupported(format!(
+                    "AppendedData encoding=\"{e}\""
+                ))),
             }
         }
         f => Err(Problem::Unsupported(format!("{}: format=\"{f}\"", what()))),
@@ -401,9 +403,9 @@ fn decode_base64(doc: &Doc, text: &[u8]) -> Result<Vec<u8>, Problem> {
         .filter(|c| !c.is_ascii_whitespace())
         .collect();
     let w = doc.header_word;
-    let first = b64(s.get(..b64_len(w)).ok_or_else(|| {
-        Problem::Parse("base64 data shorter than its header".into())
-    })?)?;
+    let first = b64(s
+        .get(..b64_len(w))
+        .ok_or_else(|| Problem::Parse("base64 data shorter than its header".into()))?)?;
     if doc.compressed {
         let hl = compressed_header_words(doc, &first)? * w;
         let hc = b64_len(hl);
