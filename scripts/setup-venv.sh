@@ -2,7 +2,8 @@
 # Creates (idempotently) the Python virtual environment used by the FMU tests:
 # .venv at the repository root with fmpy 0.3.32, lxml (XSD checks), and the other importers:
 # ecospy 0.7.2 (C++ co-simulation engine with SSP support; needs libtbb12, installed by
-# scripts/setup.sh) and fmu-manipulation-toolbox 2.0 (its `fmutool -check` checker).
+# scripts/setup.sh), fmu-manipulation-toolbox 2.0 (its `fmutool -check` checker) and vtk 9.3.1
+# (its vtkXMLPolyDataWriter writes the centrelines of tests/python/test_anatomy_vtk.py).
 #   scripts/setup-venv.sh            # create or update .venv
 #   VES_VENV=/some/dir scripts/setup-venv.sh
 set -euo pipefail
@@ -10,7 +11,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 venv="${VES_VENV:-$root/.venv}"
 python="${PYTHON:-python3}"
 requirements=("fmpy==0.3.32" "lxml" "cvxpy" "ecos" "numpy" # cvxpy, ecos, numpy: validation solver cross-check
-    "ecospy==0.7.2" "fmu-manipulation-toolbox==2.0")
+    "ecospy==0.7.2" "fmu-manipulation-toolbox==2.0" "vtk==9.3.1")
 
 if [ ! -x "$venv/bin/python" ]; then
     "$python" -m venv "$venv"
@@ -18,11 +19,11 @@ fi
 if "$venv/bin/python" - <<'PY' 2>/dev/null
 import importlib.metadata as m, sys
 sys.exit(0 if m.version("fmpy") == "0.3.32" and m.version("ecospy") == "0.7.2"
-         and m.version("fmu-manipulation-toolbox") == "2.0"
+         and m.version("fmu-manipulation-toolbox") == "2.0" and m.version("vtk") == "9.3.1"
          and all(m.version(p) for p in ("lxml", "cvxpy", "ecos", "numpy")) else 1)
 PY
 then
-    echo "venv $venv: fmpy 0.3.32, ecospy 0.7.2, fmu-manipulation-toolbox 2.0 already installed"
+    echo "venv $venv: fmpy 0.3.32, ecospy 0.7.2, fmu-manipulation-toolbox 2.0, vtk 9.3.1 already installed"
 else
     "$venv/bin/python" -m pip install --quiet --disable-pip-version-check "${requirements[@]}"
     echo "venv $venv: installed ${requirements[*]}"

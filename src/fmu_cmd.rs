@@ -78,8 +78,14 @@ pub fn run(action: FmuAction) -> Result<()> {
             if model.is_some_and(|m| m != Model::Endoscope) {
                 bail!("--scenario builds the endoscope FMU (--model endoscope)");
             }
-            let text = std::fs::read_to_string(&scenario)
+            let mut text = std::fs::read_to_string(&scenario)
                 .with_context(|| format!("reading {}", scenario.display()))?;
+            // A scenario naming files (a patient centreline) is baked resolved, so the FMU
+            // carries their content.
+            if ves_physics::Scenario::from_toml_str(&text).is_ok_and(|s| s.unresolved_file().is_some())
+            {
+                text = crate::run_cmd::load_scenario(Some(&scenario))?.to_toml_string();
+            }
             let target = pkg::target_dir();
             let k = &ves_endoscope_fmu::package::PACKAGE;
             let lib = match library {

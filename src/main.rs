@@ -5,6 +5,7 @@
 //! report's plotting code, `ves-validation`), summarizes what happened physically, and
 //! streams the run to the monitor with `--live`; `ves view` serves the monitor (`ves-viewer`).
 
+mod anatomy_cmd;
 mod bridge_cmd;
 mod calibrate_cmd;
 mod csv_out;
@@ -173,6 +174,12 @@ enum Command {
         /// Output CSV.
         out: PathBuf,
     },
+    /// Patient anatomy: import a centreline with lumen radius (CSV, JSON, VMTK/3D Slicer
+    /// .vtp) as a scenario `[colon]` fragment, or export a scenario's colon.
+    Anatomy {
+        #[command(subcommand)]
+        action: anatomy_cmd::AnatomyAction,
+    },
     /// Scenario utilities.
     Scenario {
         #[command(subcommand)]
@@ -264,6 +271,7 @@ fn main() -> std::process::ExitCode {
             quiet,
         } => calibrate_cmd::run(&spec, grid, iterations, &out, quiet),
         Command::CalibrateTarget { out } => calibrate_cmd::target(&out),
+        Command::Anatomy { action } => anatomy_cmd::run(action),
         Command::Scenario { action } => match action {
             ScenarioAction::Default => {
                 print!("{}", ves_physics::scenario::DEFAULT_SCENARIO_TOML);

@@ -23,8 +23,15 @@ pub fn load_scenario(path: Option<&Path>) -> Result<Scenario> {
         Some(p) => {
             let text = std::fs::read_to_string(p)
                 .with_context(|| format!("cannot read scenario {}", p.display()))?;
-            let s = Scenario::from_toml_str(&text)
+            let mut s = Scenario::from_toml_str(&text)
                 .with_context(|| format!("in scenario {}", p.display()))?;
+            // Files it names (a patient centreline) are relative to the scenario's directory.
+            let dir = p.parent().unwrap_or(Path::new(""));
+            s.resolve_files(&|name| {
+                let f = dir.join(name);
+                std::fs::read(&f).map_err(|e| format!("{}: {e}", f.display()))
+            })
+            .with_context(|| format!("in scenario {}", p.display()))?;
             check_output_groups(&s).with_context(|| format!("in scenario {}", p.display()))?;
             Ok(s)
         }

@@ -311,10 +311,16 @@ fn load_scenario(name: &str, resource_dir: Option<&Path>) -> Result<Scenario, St
     let path = resolve_scenario(name, resource_dir)?;
     let text = std::fs::read_to_string(&path)
         .map_err(|e| format!("scenario \"{name}\": cannot read {}: {e}", path.display()))?;
-    let s = Scenario::from_toml_str(&text)
+    let mut s = Scenario::from_toml_str(&text)
         .map_err(|e| format!("scenario \"{name}\" ({}): {e}", path.display()))?;
-    s.validate()
-        .map_err(|e| format!("scenario \"{name}\" ({}): {e}", path.display()))?;
+    // Files the scenario names (a patient centreline) are relative to its directory;
+    // `resolve_files` validates the result.
+    let dir = path.parent().unwrap_or(Path::new(""));
+    s.resolve_files(&|file| {
+        let f = dir.join(file);
+        std::fs::read(&f).map_err(|e| format!("{}: {e}", f.display()))
+    })
+    .map_err(|e| format!("scenario \"{name}\" ({}): {e}", path.display()))?;
     Ok(s)
 }
 

@@ -869,15 +869,9 @@ impl Scenario {
                 },
             )?;
             if self.colon.radius == RadiusSpec::Anatomy {
-                self.colon.radius = RadiusSpec::Table {
-                    s: a.arc_lengths(),
-                    value: a.radius.clone(),
-                };
+                self.colon.radius = a.radius_spec();
             }
-            self.colon.centreline = match curve {
-                AnatomyCurve::Spline => CentrelineSpec::Spline { points: a.points },
-                AnatomyCurve::Polyline => CentrelineSpec::Polyline { points: a.points },
-            };
+            self.colon.centreline = a.centreline_spec(*curve);
         }
         self.validate()
     }

@@ -30,6 +30,8 @@ mod vtp;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use crate::scenario::{AnatomyCurve, CentrelineSpec, RadiusSpec};
+
 /// Length unit of a file's coordinates and radii.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Units {
@@ -460,6 +462,47 @@ impl Anatomy {
                 .push(self.radius[k] + u * (self.radius[k + 1] - self.radius[k]));
         }
         out
+    }
+
+    /// The explicit centreline through the points.
+    #[must_use]
+    pub fn centreline_spec(&self, curve: AnatomyCurve) -> CentrelineSpec {
+        let points = self.points.clone();
+        match curve {
+            AnatomyCurve::Spline => CentrelineSpec::Spline { points },
+            AnatomyCurve::Polyline => CentrelineSpec::Polyline { points },
+        }
+    }
+
+    /// The radius table by arc length along the points.
+    #[must_use]
+    pub fn radius_spec(&self) -> RadiusSpec {
+        RadiusSpec::Table {
+            s: self.arc_lengths(),
+            value: self.radius.clone(),
+        }
+    }
+
+    /// A scenario fragment with `colon.centreline` and `colon.radius` of this anatomy (what
+    /// [`crate::Scenario::resolve_files`] puts in a scenario), as TOML.
+    #[must_use]
+    pub fn colon_fragment(&self, curve: AnatomyCurve) -> String {
+        #[derive(Serialize)]
+        struct Colon {
+            centreline: CentrelineSpec,
+            radius: RadiusSpec,
+        }
+        #[derive(Serialize)]
+        struct Fragment {
+            colon: Colon,
+        }
+        toml::to_string(&Fragment {
+            colon: Colon {
+                centreline: self.centreline_spec(curve),
+                radius: self.radius_spec(),
+            },
+        })
+        .expect("a centreline and radius table serialize")
     }
 
     /// The anatomy in a format, in `units` (VTP as ASCII); [`import`] reads it back.
