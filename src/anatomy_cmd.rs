@@ -144,7 +144,8 @@ fn import(
     );
     match out {
         Some(o) => {
-            std::fs::write(o, &fragment).with_context(|| format!("cannot write {}", o.display()))?;
+            std::fs::write(o, &fragment)
+                .with_context(|| format!("cannot write {}", o.display()))?;
             println!("{}: {}", file.display(), summary(&a));
             println!("wrote {}", o.display());
         }
@@ -188,6 +189,11 @@ fn export(
     };
     std::fs::write(out, a.write(format, units))
         .with_context(|| format!("cannot write {}", out.display()))?;
-    println!("{}: {} -> {}", scenario.display(), summary(&a), out.display());
+    println!(
+        "{}: {} -> {}",
+        scenario.display(),
+        summary(&a),
+        out.display()
+    );
     Ok(())
 }

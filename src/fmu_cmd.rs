@@ -82,7 +82,8 @@ pub fn run(action: FmuAction) -> Result<()> {
                 .with_context(|| format!("reading {}", scenario.display()))?;
             // A scenario naming files (a patient centreline) is baked resolved, so the FMU
             // carries their content.
-            if ves_physics::Scenario::from_toml_str(&text).is_ok_and(|s| s.unresolved_file().is_some())
+            if ves_physics::Scenario::from_toml_str(&text)
+                .is_ok_and(|s| s.unresolved_file().is_some())
             {
                 text = crate::run_cmd::load_scenario(Some(&scenario))?.to_toml_string();
             }

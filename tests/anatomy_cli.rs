@@ -50,7 +50,10 @@ fn import_prints_a_colon_fragment_and_a_summary() {
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success() && stderr.contains("small_colon.csv") && stderr.contains("units"), "{stderr}");
+    assert!(
+        !out.status.success() && stderr.contains("small_colon.csv") && stderr.contains("units"),
+        "{stderr}"
+    );
 }
 
 /// A scenario naming the CSV (relative to its directory) loads, exports in each format and
@@ -67,8 +70,16 @@ fn export_of_an_anatomy_scenario_imports_back_to_the_same_colon() {
     );
     let scenario = tmp("anatomy.toml");
     std::fs::write(&scenario, &text).unwrap();
-    let out = ves().args(["scenario", "check"]).arg(&scenario).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = ves()
+        .args(["scenario", "check"])
+        .arg(&scenario)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     // The expected colon: the resolved scenario's tube samples.
     let mut sc = Scenario::from_toml_str(&text).unwrap();
     sc.resolve_files(&|f| std::fs::read(tmp(f)).map_err(|e| e.to_string()))
@@ -90,14 +101,22 @@ fn export_of_an_anatomy_scenario_imports_back_to_the_same_colon() {
             .arg(&file)
             .output()
             .unwrap();
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         let out = ves()
             .args(["anatomy", "import"])
             .arg(&file)
             .args(["--units", units, "--curve", "polyline"])
             .output()
             .unwrap();
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         let frag: toml::Table = String::from_utf8(out.stdout).unwrap().parse().unwrap();
         let colon = frag["colon"].as_table().unwrap();
         let pts = colon["centreline"]["points"].as_array().unwrap();
@@ -107,10 +126,18 @@ fn export_of_an_anatomy_scenario_imports_back_to_the_same_colon() {
             let p = p.as_array().unwrap();
             for c in 0..3 {
                 let x = p[c].as_float().unwrap();
-                assert!((x - q[c]).abs() <= tol, "{format} point {k}: {x} vs {}", q[c]);
+                assert!(
+                    (x - q[c]).abs() <= tol,
+                    "{format} point {k}: {x} vs {}",
+                    q[c]
+                );
             }
             let rv = r[k].as_float().unwrap();
-            assert!((rv - want_r[k]).abs() <= tol, "{format} radius {k}: {rv} vs {}", want_r[k]);
+            assert!(
+                (rv - want_r[k]).abs() <= tol,
+                "{format} radius {k}: {rv} vs {}",
+                want_r[k]
+            );
         }
     }
 }

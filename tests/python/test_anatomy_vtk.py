@@ -152,6 +152,20 @@ for units in ("mm", "m"):
             continue
         path = os.path.join(tmp.name, f"{name}-{units}.vtp")
         write(path, polydata(pts_file, r_file, dbl, i32), mode, z, h64, be, b64)
+        with open(path, "rb") as f:
+            head = f.read().split(b"<AppendedData")[0]  # the XML part
+        expect = [f'header_type="UInt{64 if h64 else 32}"',
+                  f'byte_order="{"BigEndian" if be else "LittleEndian"}"',
+                  f'format="{mode}"']
+        if z:
+            expect.append('compressor="vtkZLibDataCompressor"')
+        check(all(e.encode() in head for e in expect) and (z or b"compressor" not in head),
+              f"{name}-{units}.vtp is written with {', '.join(expect)}")
+        if mode == "appended":
+            with open(path, "rb") as f:
+                body = f.read()
+            enc = b'encoding="base64"' if b64 else b'encoding="raw"'
+            check(enc in body, f"{name}-{units}.vtp has <AppendedData {enc.decode()}>")
         frag = os.path.join(tmp.name, f"{name}-{units}.toml")
         res = ves_import(path, units, frag)
         what = f"{name} ({units}, {'Float64' if dbl else 'Float32'} points, " \

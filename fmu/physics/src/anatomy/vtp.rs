@@ -171,12 +171,14 @@ fn read_doc(bytes: &[u8]) -> Result<Doc, Problem> {
             continue;
         }
         match ev {
-            Event::Text(t) => {
+            // Only the array's own text: VTK nests <InformationKey> elements (component
+            // ranges) inside a DataArray.
+            Event::Text(t) if stack.last().is_some_and(|n| n == "DataArray") => {
                 if let Some(c) = &mut current {
                     c.text.push_str(&t);
                 }
             }
-            Event::CData(t) => {
+            Event::CData(t) if stack.last().is_some_and(|n| n == "DataArray") => {
                 if let Some(c) = &mut current {
                     c.text.push_str(&t);
                 }
