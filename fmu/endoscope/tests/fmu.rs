@@ -421,6 +421,49 @@ fn scenario_parameter() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// A scenario file naming a patient centreline (a CSV beside it) is read relative to the
+/// scenario's directory; a missing centreline file is fmi2Error naming it.
+#[test]
+fn scenario_with_an_anatomy_file() {
+    let dir = std::env::temp_dir().join(format!("ves-fmu-anatomy-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../physics/tests/data/small_colon.csv");
+    std::fs::copy(&csv, dir.join("patient.csv")).unwrap();
+    let base = ves_physics::scenario::DEFAULT_SCENARIO_TOML;
+    let (start, end) = (
+        base.find("[colon]").unwrap(),
+        base.find("[contact]").unwrap(),
+    );
+    let colon = |file: &str| {
+        format!(
+            "{}[colon]\ncentreline = {{ kind = \"anatomy\", file = \"{file}\", units = \"mm\" }}\n{}",
+            &base[..start],
+            &base[end..]
+        )
+    };
+    let good = dir.join("anatomy.toml");
+    std::fs::write(&good, colon("patient.csv")).unwrap();
+    let mut inst = cs("scen_anatomy");
+    set_scenario(&mut inst, good.to_str().unwrap());
+    init(&mut inst, 0.0, None);
+    inst.do_step(0.0, 0.05, true).unwrap();
+    assert!(get1(&mut inst, vr::INSERTION_DEPTH_ACTUAL).is_finite());
+
+    let bad = dir.join("anatomy_missing.toml");
+    std::fs::write(&bad, colon("absent.csv")).unwrap();
+    let mut inst = cs("scen_anatomy_missing");
+    let r = inst.set_string(
+        &[vr::SCENARIO],
+        &[CString::new(bad.to_str().unwrap()).unwrap()],
+    );
+    assert!(r.is_err());
+    assert!(messages("scen_anatomy_missing")
+        .iter()
+        .any(|m| m.contains("absent.csv") && m.contains("cannot read")));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// An unrecoverable solver failure is fmi2Discard with lastSuccessfulTime.
 #[test]
 fn solver_failure_is_discard() {
