@@ -164,7 +164,7 @@ fn export(
     units: Units,
     spacing: Option<f64>,
 ) -> Result<()> {
-    let sc = crate::run_cmd::load_scenario(Some(scenario))?;
+    let sc = crate::run_cmd::load_scenario(Some(scenario), None)?;
     let tube = Tube::new(&sc.colon, sc.scope.radius, 0.0);
     // The colon part of the tube: its vertices from the anus (index 1) on.
     let pts = &tube.points()[1..];

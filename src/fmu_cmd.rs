@@ -85,7 +85,7 @@ pub fn run(action: FmuAction) -> Result<()> {
             if ves_physics::Scenario::from_toml_str(&text)
                 .is_ok_and(|s| s.unresolved_file().is_some())
             {
-                text = crate::run_cmd::load_scenario(Some(&scenario))?.to_toml_string();
+                text = crate::run_cmd::load_scenario(Some(&scenario), None)?.to_toml_string();
             }
             let target = pkg::target_dir();
             let k = &ves_endoscope_fmu::package::PACKAGE;
