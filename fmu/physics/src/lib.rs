@@ -19,6 +19,7 @@
 //!            assemble.rs   P, q, A, b and the scaling from f, H, slots and drive targets
 //!            solve.rs      the Clarabel call: program in, Solution (v, γ, status) out
 //!  step.rs                 the step: solve, read back, integrate; halving and energy guard
+//!  metrics.rs              trainee metrics, live: advance ratio, loops, force envelope
 //!  runner.rs, schedule.rs  scripted runs; drive schedules over time
 //! ```
 //!
@@ -125,6 +126,7 @@ pub mod contact;
 pub mod drive;
 pub mod error;
 pub mod geometry;
+pub mod metrics;
 pub mod outputs;
 pub mod runner;
 pub mod scenario;
@@ -136,6 +138,7 @@ pub mod step;
 
 pub use conic::ConicProblem;
 pub use error::{ScenarioError, StepError};
+pub use metrics::{LoopState, Metrics, MetricsOutputs, MetricsSpec, MetricsSummary};
 pub use outputs::{ContactOutput, SolveStatus, SolverStats, StepOutputs};
 pub use runner::{RunSummary, Runner};
 pub use scenario::{DriveMode, ModelMode, Scenario};

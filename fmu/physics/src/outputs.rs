@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::geometry::V3;
+use crate::metrics::MetricsOutputs;
 
 /// Per-contact-slot output.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -137,6 +138,10 @@ pub struct StepOutputs {
     /// Deformable colon: elastic energy of the colon body (axial, bending, tethers) [J].
     #[serde(default)]
     pub colon_elastic_energy: f64,
+    /// Trainee metrics after this step ([`crate::metrics`]; the simulation's tracker is
+    /// updated once per accepted step).
+    #[serde(default)]
+    pub metrics: MetricsOutputs,
 }
 
 /// Outcome of the last conic solve of a step.

@@ -8,6 +8,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::ScenarioError;
+pub use crate::metrics::MetricsSpec;
 use crate::schedule::Schedule;
 
 /// The embedded default scenario: the VES paper's Fig. 12 setup.
@@ -46,6 +47,9 @@ pub struct Scenario {
     pub solver: SolverSpec,
     #[serde(default)]
     pub output: OutputSpec,
+    /// Thresholds of the trainee metrics ([`crate::metrics`]); every one has a default.
+    #[serde(default, skip_serializing_if = "MetricsSpec::is_default")]
+    pub metrics: MetricsSpec,
 }
 
 fn default_gravity() -> [f64; 3] {
@@ -516,7 +520,7 @@ impl Default for OutputSpec {
 }
 
 /// Known output groups (`colon`: the deformable colon's node positions, largest tether
-/// stretch and elastic energy; only with `[colon.body]`).
+/// stretch and elastic energy; only with `[colon.body]`; `metrics`: the trainee metrics).
 pub const OUTPUT_GROUPS: &[&str] = &[
     "handle",
     "wrench",
@@ -527,6 +531,7 @@ pub const OUTPUT_GROUPS: &[&str] = &[
     "nodes",
     "contact_vectors",
     "colon",
+    "metrics",
 ];
 
 /// Fields of earlier scenario versions whose meaning moved, with what replaces them.
@@ -745,6 +750,7 @@ impl Scenario {
             solver: SolverSpec::default(),
             output: OutputSpec::default(),
             planar: false,
+            metrics: MetricsSpec::default(),
         }
     }
 
@@ -932,6 +938,7 @@ impl Scenario {
                 });
             }
         }
+        self.metrics.validate()?;
         Ok(())
     }
 

@@ -13,6 +13,7 @@ use crate::contact::slots::{self, GeometryInputs, SlotGeom};
 use crate::drive;
 use crate::error::{ScenarioError, StepError};
 use crate::geometry::V3;
+use crate::metrics::Metrics;
 use crate::outputs::{ContactOutput, SolverStats, StepOutputs};
 use crate::scenario::{DriveMode, ModelMode, Scenario};
 use crate::scope::chain::{self, Chain};
@@ -162,6 +163,8 @@ pub struct Simulation {
     pub(crate) colon_ext: Vec<V3>,
     /// Held velocities of the layout (anchored colon nodes, planar mode).
     pub(crate) frozen: Vec<usize>,
+    /// Trainee metrics, updated once per accepted step (history: not part of [`State`]).
+    pub(crate) metrics: Metrics,
 }
 
 impl std::fmt::Debug for Simulation {
@@ -245,6 +248,16 @@ impl Simulation {
         for j in 0..n {
             proj_segment.push(proj_segment[j]);
         }
+        let metrics = Metrics::new(
+            &scenario.metrics,
+            &model.rest_len,
+            &tube,
+            &StepOutputs {
+                tip_position: x[n],
+                insertion_depth: tube.axis.dot(&x[0]) + len,
+                ..StepOutputs::default()
+            },
+        );
         let state = State {
             time: 0.0,
             x,
@@ -293,6 +306,7 @@ impl Simulation {
             colon_ext: vec![V3::zeros(); body.as_ref().map_or(0, ColonBody::n_nodes)],
             body,
             frozen,
+            metrics,
         };
         sim.state.drive = sim.inputs_at(0.0);
         sim.refresh_projections();
@@ -300,6 +314,7 @@ impl Simulation {
         sim.update_chain(&inp);
         sim.update_slots();
         sim.compute_outputs_static();
+        sim.outputs.metrics = sim.metrics.outputs();
         Ok(sim)
     }
 
@@ -362,6 +377,23 @@ impl Simulation {
     #[must_use]
     pub fn outputs(&self) -> &StepOutputs {
         &self.outputs
+    }
+    /// The trainee-metrics tracker (its live values are also in [`StepOutputs::metrics`]).
+    #[must_use]
+    pub fn metrics(&self) -> &Metrics {
+        &self.metrics
+    }
+    /// Replaces the metrics tracker (an FMU state restore: the tracker's history is not part
+    /// of [`State`]). It must come from a simulation of the same scenario.
+    pub fn set_metrics(&mut self, m: Metrics) {
+        self.metrics = m;
+        self.outputs.metrics = self.metrics.outputs();
+    }
+    /// Adds the current outputs to the metrics (once per accepted step).
+    pub(crate) fn update_metrics(&mut self) {
+        self.metrics
+            .update(&self.tube, self.body.as_ref(), &self.outputs);
+        self.outputs.metrics = self.metrics.outputs();
     }
     /// Solver counters.
     #[must_use]
@@ -631,10 +663,12 @@ impl Simulation {
         let state = self.state.clone();
         let outputs = self.outputs.clone();
         let stats = self.stats;
+        let metrics = self.metrics.clone();
         let r = self.step(h, inputs).cloned();
         self.state = state;
         self.outputs = outputs;
         self.stats = stats;
+        self.metrics = metrics;
         // The workspace's chain and slot geometry now describe the probed end state: rebuild
         // them for the restored one, so the next step (or probe) starts where it would have.
         self.ws.slots_fresh = false;
@@ -747,12 +781,14 @@ impl Simulation {
         Ok(())
     }
 
-    /// Accepts the friction state of the last [`Self::derivatives`] evaluation.
+    /// Accepts the friction state of the last [`Self::derivatives`] evaluation, and adds its
+    /// outputs (at the accepted state) to the metrics.
     pub fn completed_integrator_step(&mut self) {
         if self.ws.pending_sliding.len() == self.state.sliding.len() {
             self.state.sliding.clone_from(&self.ws.pending_sliding);
             self.ws.slots_fresh = false;
         }
+        self.update_metrics();
     }
 
     /// Configuration-only outputs (pose, energies; the wall energy from the slot geometry,

@@ -77,6 +77,7 @@ impl Simulation {
         self.outputs.halved_retries = self.stats.halved_retries;
         self.outputs.energy_retries = self.stats.energy_retries;
         self.outputs.energy_gain_steps = self.stats.energy_gain_steps;
+        self.update_metrics();
         Ok(&self.outputs)
     }
 
