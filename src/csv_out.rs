@@ -4,14 +4,20 @@
 //! `colon_node_{i}_x/y/z` [m] (node 0 at the anus), [`MAX_TETHER_STRETCH`] [m] (the largest
 //! displacement of a tethered node from rest: the mesentery's stretch) and
 //! [`COLON_ELASTIC_ENERGY`] [J] (axial, bending and tethers).
+//!
+//! The `metrics` group: the trainee metrics of [`ves_physics::metrics`], one column per
+//! [`METRIC_FIELDS`] entry under its name (the FMU's outputs have the same names).
 
 use std::io::Write;
 
 use anyhow::Result;
 use ves_live::capture::node_contact_states;
 use ves_live::columns;
+use ves_physics::metrics::METRIC_FIELDS;
 use ves_physics::StepOutputs;
 
+/// Output group of the trainee metrics.
+pub const METRICS: &str = "metrics";
 /// Output group of the deformable colon.
 pub const COLON: &str = "colon";
 /// Column of the largest tether stretch [m] (`colon` group).
@@ -128,6 +134,9 @@ impl<W: Write> CsvWriter<W> {
             }
             c.extend([MAX_TETHER_STRETCH, COLON_ELASTIC_ENERGY].map(String::from));
         }
+        if self.has(METRICS) {
+            c.extend(METRIC_FIELDS.iter().map(|f| f.name.to_owned()));
+        }
         c
     }
 
@@ -204,6 +213,9 @@ impl<W: Write> CsvWriter<W> {
                 v.extend([p.x, p.y, p.z]);
             }
             v.extend([o.max_tether_stretch, o.colon_elastic_energy]);
+        }
+        if self.has(METRICS) {
+            v.extend((0..METRIC_FIELDS.len()).map(|k| o.metrics.value(k)));
         }
         let s: Vec<String> = v.iter().map(|x| format!("{x:.9e}")).collect();
         writeln!(self.w, "{}", s.join(","))?;

@@ -14,7 +14,7 @@ use ves_physics::{Runner, Scenario};
 
 use crate::csv_out::{self, CsvWriter};
 use crate::run_plot::Recorder;
-use crate::run_stats::{RunStats, TipArc};
+use crate::run_stats::{self, RunStats};
 
 /// Loads a scenario file, or the embedded default when `path` is `None`.
 pub fn load_scenario(path: Option<&Path>) -> Result<Scenario> {
@@ -123,14 +123,12 @@ pub fn run(
     };
     let every = scenario.output.every as u64;
     let wall = Instant::now();
-    let mut tip = TipArc::default();
     let o = runner.sim.outputs();
-    let tip_s = tip.of(runner.sim.tube(), o);
     let inp = runner.sim.inputs_at(o.time);
-    let mut stats = RunStats::new(scenario.drive.mode, o, tip_s, &inp);
+    let mut stats = RunStats::new(scenario.drive.mode, o, &inp);
     let mut recorder = png.as_ref().map(|_| Recorder::new(&runner.sim, total));
     if let Some(r) = recorder.as_mut() {
-        r.record(0, o, tip_s, &inp, false);
+        r.record(0, o, o.metrics.tip_arc, &inp, false);
     }
     csv.row(o)?;
     while !runner.done() {
@@ -140,11 +138,10 @@ pub fn run(
             .with_context(|| format!("step {next} failed"))?;
         let steps = runner.summary().steps;
         let out = runner.sim.outputs();
-        let tip_s = tip.of(runner.sim.tube(), out);
         let inp = runner.sim.inputs_at(out.time);
-        stats.record(out, tip_s, &inp);
+        stats.record(out, &inp);
         if let Some(r) = recorder.as_mut() {
-            r.record(steps, out, tip_s, &inp, runner.done());
+            r.record(steps, out, out.metrics.tip_arc, &inp, runner.done());
         }
         if let Some(p) = &mut publisher {
             if p.due() {
@@ -201,6 +198,7 @@ pub fn run(
     if n_colon_nodes > 0 {
         stats.write_colon(&mut o, n_colon_nodes, runner.sim.stats().relayouts)?;
     }
+    run_stats::write_metrics(&mut o, &runner.sim.metrics().summary())?;
     writeln!(
         o,
         "solver        {:.1} iterations/step, {} almost-solved, {} halved retries (solver), {} energy retries, {} accepted steps that gained energy",

@@ -7,10 +7,16 @@
 //! handle force and torque are the results. Contacts and wall forces are results in both.
 //! A deformable colon (`[colon.body]`) adds how far its mesentery stretched, its elastic
 //! energy and how often the contact program's sparsity pattern was rebuilt.
+//!
+//! The tip's arc length and the handle-force envelope come from the simulation's trainee
+//! metrics (`StepOutputs::metrics`, [`ves_physics::metrics`]): one computation for the FMU, the
+//! CSV and this summary, whose "Trainee metrics" block ([`write_metrics`]) prints the tracker's
+//! end-of-run summary.
 
 use std::io::Write;
 
 use ves_physics::colon::Tube;
+use ves_physics::metrics::{LoopState, MetricsSummary};
 use ves_physics::{DriveInputs, DriveMode, StepOutputs};
 
 /// A running peak: the value of largest magnitude (or largest value) and when it occurred.
@@ -98,11 +104,13 @@ pub struct RunStats {
     pub steps: u64,
     /// Largest reactive force of the colon resisting insertion (`colon_axial_force`) [N].
     pub reactive_peak: Peak,
-    /// Handle force of largest magnitude [N].
+    /// Handle force of largest magnitude [N] (signed: a pull is negative), from the metrics'
+    /// peak push and pull.
     pub handle_force_peak: Peak,
-    /// Handle torque of largest magnitude [N·m].
+    /// Largest |handle torque| [N·m], from the metrics.
     pub handle_torque_peak: Peak,
-    handle_force_sum: f64,
+    /// Time-weighted mean |handle force| [N], from the metrics.
+    pub handle_force_mean: f64,
     handle_torque_sum: f64,
     /// Insertion depth at the start and at the end [m].
     pub depth_start: f64,
@@ -136,18 +144,18 @@ pub struct RunStats {
 }
 
 impl RunStats {
-    /// Starts the statistics from the initial state `o` with tip arc length `tip_s` and the
-    /// drive inputs `inp` at t = 0.
+    /// Starts the statistics from the initial state `o` and the drive inputs `inp` at t = 0.
     #[must_use]
-    pub fn new(mode: DriveMode, o: &StepOutputs, tip_s: f64, inp: &DriveInputs) -> RunStats {
+    pub fn new(mode: DriveMode, o: &StepOutputs, inp: &DriveInputs) -> RunStats {
         let tip = o.tip_position;
+        let tip_s = o.metrics.tip_arc;
         let mut s = RunStats {
             mode,
             steps: 0,
             reactive_peak: Peak::default(),
             handle_force_peak: Peak::default(),
             handle_torque_peak: Peak::default(),
-            handle_force_sum: 0.0,
+            handle_force_mean: 0.0,
             handle_torque_sum: 0.0,
             depth_start: o.insertion_depth,
             depth_end: o.insertion_depth,
@@ -195,15 +203,33 @@ impl RunStats {
         }
     }
 
-    /// Adds one step: its outputs `o`, the tip's arc length `tip_s` and the drive inputs
-    /// `inp` the step was taken with.
-    pub fn record(&mut self, o: &StepOutputs, tip_s: f64, inp: &DriveInputs) {
+    /// Adds one step: its outputs `o` (with the metrics after it) and the drive inputs `inp`
+    /// the step was taken with.
+    pub fn record(&mut self, o: &StepOutputs, inp: &DriveInputs) {
         let t = o.time;
+        let m = &o.metrics;
+        let tip_s = m.tip_arc;
         self.steps += 1;
         self.reactive_peak.max(o.colon_axial_force, t);
-        self.handle_force_peak.max_abs(o.handle_force, t);
-        self.handle_torque_peak.max_abs(o.handle_torque, t);
-        self.handle_force_sum += o.handle_force;
+        // The metrics' envelope: a new peak push or pull happened at this step.
+        let largest = if m.peak_push >= m.peak_pull {
+            m.peak_push
+        } else {
+            -m.peak_pull
+        };
+        if largest != 0.0 && largest != self.handle_force_peak.value {
+            self.handle_force_peak = Peak {
+                value: largest,
+                time: t,
+            };
+        }
+        if m.peak_torque > 0.0 && m.peak_torque != self.handle_torque_peak.value {
+            self.handle_torque_peak = Peak {
+                value: m.peak_torque,
+                time: t,
+            };
+        }
+        self.handle_force_mean = m.mean_force;
         self.handle_torque_sum += o.handle_torque;
         self.depth_end = o.insertion_depth;
         self.depth_max.max(o.insertion_depth, t);
@@ -230,10 +256,10 @@ impl RunStats {
         self.add_inputs(inp);
     }
 
-    /// Mean handle force over the steps [N].
+    /// Time-weighted mean |handle force| [N] (the metrics').
     #[must_use]
     pub fn mean_handle_force(&self) -> f64 {
-        self.handle_force_sum / (self.steps.max(1) as f64)
+        self.handle_force_mean
     }
 
     /// Mean handle torque over the steps [N·m].
@@ -277,14 +303,14 @@ impl RunStats {
                 )?;
                 writeln!(
                     o,
-                    "handle force  peak {} N {}, mean {} N",
+                    "handle force  peak {} N {}, mean |F| {} N (time-weighted)",
                     f4(self.handle_force_peak.value),
                     at(&self.handle_force_peak),
                     f4(self.mean_handle_force())
                 )?;
                 writeln!(
                     o,
-                    "handle torque peak {} N.m {}, mean {} N.m",
+                    "handle torque peak |T| {} N.m {}, mean {} N.m",
                     f4(self.handle_torque_peak.value),
                     at(&self.handle_torque_peak),
                     f4(self.mean_handle_torque())
@@ -357,29 +383,171 @@ impl RunStats {
     }
 }
 
-/// Arc length of the tip along the tube's centreline, tracked with a warm-started local
-/// search (the tip moves a little per step).
-#[derive(Debug, Clone, Copy, Default)]
-pub struct TipArc {
-    hint: Option<usize>,
-}
-
-impl TipArc {
-    /// Arc length [m] of the point of the centreline nearest to `o.tip_position`.
-    pub fn of(&mut self, tube: &Tube, o: &StepOutputs) -> f64 {
-        let p = match self.hint {
-            Some(k) => tube.project_from(&o.tip_position, k),
-            None => tube.project_global(&o.tip_position),
-        };
-        self.hint = Some(p.segment);
-        p.s
+/// Writes the "Trainee metrics" block of the summary from the tracker's end-of-run summary.
+pub fn write_metrics(o: &mut impl Write, m: &MetricsSummary) -> std::io::Result<()> {
+    let l = &m.last;
+    let sp = &m.spec;
+    let pct = |f: f64| format!("{:.1} %", 100.0 * f);
+    writeln!(o, "Trainee metrics")?;
+    if l.time_to_cecum >= 0.0 {
+        writeln!(
+            o,
+            "  time to cecum  {:.2} s (tip within {} m of the colon's end)",
+            l.time_to_cecum,
+            f4(sp.cecum_tolerance)
+        )?;
+    } else {
+        writeln!(o, "  time to cecum  not reached")?;
     }
+    writeln!(
+        o,
+        "  arc reached    {} m of {} m ({})",
+        f4(l.arc_reached),
+        f4(m.colon_length),
+        pct(l.arc_reached / m.colon_length)
+    )?;
+    let mut eps = Vec::new();
+    for e in &m.loops {
+        let end = if e.end >= 0.0 {
+            format!("{:.2} s", e.end)
+        } else {
+            "end".into()
+        };
+        eps.push(format!(
+            "{} {:.2} s .. {end} (excess up to {} m)",
+            e.kind.name(),
+            e.start,
+            f4(e.max_excess)
+        ));
+    }
+    writeln!(
+        o,
+        "  loops          {} of the time in a loop, {} episode(s){}{}; now {}",
+        pct(l.loop_time_fraction),
+        l.loop_count,
+        if eps.is_empty() { "" } else { ": " },
+        eps.join(", "),
+        l.loop_state.name()
+    )?;
+    writeln!(
+        o,
+        "  advance ratio  {} at the end{}, lowest {}",
+        f4(l.advance_ratio),
+        if l.advancing {
+            ""
+        } else {
+            " (held: shaft not moving)"
+        },
+        f4(m.min_advance_ratio)
+    )?;
+    let push_at = if m.peak_push_time >= 0.0 {
+        format!(" at t = {:.2} s", m.peak_push_time)
+    } else {
+        String::new()
+    };
+    writeln!(
+        o,
+        "  push           peak {} N{push_at}, mean |F| {} N, pull up to {} N; push > {} N for {} of \
+         the time",
+        f4(l.peak_push),
+        f4(l.mean_force),
+        f4(l.peak_pull),
+        sp.push_threshold,
+        pct(l.push_over_fraction)
+    )?;
+    writeln!(o, "  torque         peak |T| {} N.m", f4(l.peak_torque))?;
+    let first = |e: &ves_physics::metrics::ThresholdEpisodes| {
+        if e.count > 0 {
+            format!(" (first at t = {:.2} s)", e.first)
+        } else {
+            String::new()
+        }
+    };
+    writeln!(
+        o,
+        "  wall force     largest {} N on {} m of scope; {} warning(s) >= {} N{}, {} perforation \
+         risk(s) >= {} N{}",
+        f4(l.wall_patch_peak),
+        sp.patch_length,
+        m.wall_warnings.count,
+        sp.wall_warning,
+        first(&m.wall_warnings),
+        m.perforation_risks.count,
+        sp.perforation,
+        first(&m.perforation_risks)
+    )?;
+    writeln!(
+        o,
+        "  pain           index up to {} (tether stretch / {} m); {} sustained-stretch episode(s) \
+         (>= {} s), {:.2} s in all",
+        f4(m.pain_peak),
+        sp.pain_stretch,
+        m.pain.count,
+        sp.pain_duration,
+        m.pain.time
+    )?;
+    let times: Vec<String> = m
+        .paradoxical_times
+        .iter()
+        .map(|t| format!("{t:.2} s"))
+        .collect();
+    writeln!(
+        o,
+        "  paradoxical    {} tip-motion event(s){}{}",
+        l.paradoxical_count,
+        if times.is_empty() { "" } else { " at " },
+        times.join(", ")
+    )?;
+    if l.loop_state != LoopState::None {
+        writeln!(o, "  (the run ended in a loop)")?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use ves_physics::ContactOutput;
+    use ves_physics::scenario::{CentrelineSpec, ColonSpec, RadiusSpec};
+    use ves_physics::{ContactOutput, Metrics, MetricsSpec};
+
+    /// A metrics tracker on a straight 1 m tube along x (the tip's arc length is its x).
+    struct Tracker {
+        tube: Tube,
+        m: Option<Metrics>,
+    }
+
+    impl Tracker {
+        fn new() -> Self {
+            let spec = ColonSpec {
+                centreline: CentrelineSpec::Straight { length: 1.0 },
+                radius: RadiusSpec::Constant { value: 0.02 },
+                cap: true,
+                guide_clearance: 5e-4,
+                funnel_length: 0.02,
+                sample_spacing: 1e-3,
+                body: None,
+            };
+            Tracker {
+                tube: Tube::new(&spec, 0.006, 1.0),
+                m: None,
+            }
+        }
+        /// `o` with the tracker's metrics after it (the first call starts the tracker).
+        fn feed(&mut self, mut o: StepOutputs) -> StepOutputs {
+            match &mut self.m {
+                None => {
+                    let m = Metrics::new(&MetricsSpec::default(), &[0.1; 5], &self.tube, &o);
+                    o.metrics = m.outputs();
+                    self.m = Some(m);
+                }
+                Some(m) => {
+                    m.update(&self.tube, None, &o);
+                    o.metrics = m.outputs();
+                }
+            }
+            o
+        }
+    }
 
     fn out(t: f64, f: f64, reactive: f64, depth: f64, contacts: usize, wall: f64) -> StepOutputs {
         StepOutputs {
@@ -407,10 +575,14 @@ mod tests {
             insertion_depth: 0.1,
             ..DriveInputs::default()
         };
+        let mut tr = Tracker::new();
+        let tip = |mut o: StepOutputs, ts: f64| {
+            o.tip_position = ves_physics::geometry::V3::new(ts, 0.0, 0.0);
+            o
+        };
         let mut s = RunStats::new(
             DriveMode::Motion,
-            &out(0.0, 0.0, 0.0, 0.05, 0, 0.0),
-            -0.01,
+            &tr.feed(tip(out(0.0, 0.0, 0.0, 0.05, 0, 0.0), -0.01)),
             &inp,
         );
         let steps = [
@@ -419,7 +591,7 @@ mod tests {
             (0.3, 2.0, 0.4, 0.07, 2, 0.1, 0.04),
         ];
         for (t, f, r, d, c, w, ts) in steps {
-            s.record(&out(t, f, r, d, c, w), ts, &inp);
+            s.record(&tr.feed(tip(out(t, f, r, d, c, w), ts)), &inp);
         }
         assert_eq!(s.steps, 3);
         assert_eq!(
@@ -436,7 +608,10 @@ mod tests {
                 time: 0.2
             }
         );
-        assert!((s.mean_handle_force() - 0.0).abs() < 1e-15);
+        // Time-weighted |F| with F linear between the samples 0, 1, −3, 2 N at 0.1 s spacing:
+        // (0.5 + (1 + 9)/8 + (9 + 4)/10) / 3.
+        let mean = (0.5 + 1.25 + 1.3) / 3.0;
+        assert!((s.mean_handle_force() - mean).abs() < 1e-12);
         assert_eq!(
             s.reactive_peak,
             Peak {
@@ -452,14 +627,9 @@ mod tests {
             }
         );
         assert_eq!((s.depth_start, s.depth_end), (0.05, 0.07));
-        assert_eq!(
-            s.tip_s_max,
-            Peak {
-                value: 0.05,
-                time: 0.2
-            }
-        );
-        assert_eq!((s.tip_s_start, s.tip_s_end), (-0.01, 0.04));
+        assert!((s.tip_s_max.value - 0.05).abs() < 1e-12 && s.tip_s_max.time == 0.2);
+        // The tip's arc length from the metrics' projection on the tube (guide included).
+        assert!((s.tip_s_start + 0.01).abs() < 1e-12 && (s.tip_s_end - 0.04).abs() < 1e-12);
         assert_eq!(
             s.contacts_max,
             Peak {
@@ -481,15 +651,17 @@ mod tests {
 
     #[test]
     fn summary_names_the_outputs_of_the_drive_mode() {
-        let o = out(0.0, 1.0, 0.0, 0.05, 0, 0.0);
+        let mut tr = Tracker::new();
+        let o = tr.feed(out(0.0, 1.0, 0.0, 0.05, 0, 0.0));
         let inp = DriveInputs {
             thrust_force: 1.0,
             ..DriveInputs::default()
         };
-        let mut force = RunStats::new(DriveMode::Force, &o, 0.0, &inp);
-        let mut motion = RunStats::new(DriveMode::Motion, &o, 0.0, &inp);
-        force.record(&out(0.1, 1.0, 0.3, 0.06, 1, 0.2), 0.01, &inp);
-        motion.record(&out(0.1, 1.0, 0.3, 0.06, 1, 0.2), 0.01, &inp);
+        let mut force = RunStats::new(DriveMode::Force, &o, &inp);
+        let mut motion = RunStats::new(DriveMode::Motion, &o, &inp);
+        let o = tr.feed(out(0.1, 1.0, 0.3, 0.06, 1, 0.2));
+        force.record(&o, &inp);
+        motion.record(&o, &inp);
         let text = |s: &RunStats| {
             let mut b = Vec::new();
             s.write_physics(&mut b, 6).unwrap();
@@ -505,11 +677,41 @@ mod tests {
             m.contains("handle force  peak 1.0000 N at t = 0.10 s"),
             "{m}"
         );
-        assert!(m.contains("handle torque peak -0.5000 N.m"), "{m}");
+        assert!(m.contains("handle torque peak |T| 0.5000 N.m"), "{m}");
         assert!(!m.contains("reactive force"), "{m}");
         for s in [&f, &m] {
             assert!(s.contains("up to 1 loaded at once"), "{s}");
             assert!(s.contains("largest 0.2000 N at t = 0.10 s, on node 3 at s = 0.200 m"));
+        }
+    }
+
+    #[test]
+    fn trainee_metrics_block_reports_the_trackers_summary() {
+        let mut tr = Tracker::new();
+        let inp = DriveInputs::default();
+        let mut s = RunStats::new(
+            DriveMode::Motion,
+            &tr.feed(out(0.0, 0.0, 0.0, 0.05, 0, 0.0)),
+            &inp,
+        );
+        for (t, f) in [(1.0, 20.0), (2.0, 0.0)] {
+            s.record(&tr.feed(out(t, f, 0.0, 0.05, 0, 0.0)), &inp);
+        }
+        let mut b = Vec::new();
+        write_metrics(&mut b, &tr.m.as_ref().unwrap().summary()).unwrap();
+        let text = String::from_utf8(b).unwrap();
+        for key in [
+            "Trainee metrics",
+            "time to cecum  not reached",
+            "of 1.0000 m",
+            "0.0 % of the time in a loop, 0 episode(s); now none",
+            // F ramps 0 → 20 → 0 N: above 9.8 N for 51 % of the 2 s.
+            "push           peak 20.0000 N at t = 1.00 s, mean |F| 10.0000 N, pull up to 0.0000 N; push > 9.8 N for 51.0 % of the time",
+            "0 warning(s) >= 14 N, 0 perforation risk(s) >= 47 N",
+            "pain           index up to 0.0000",
+            "paradoxical    0 tip-motion event(s)",
+        ] {
+            assert!(text.contains(key), "lacks {key}:\n{text}");
         }
     }
 
@@ -521,9 +723,9 @@ mod tests {
             colon_elastic_energy: energy,
             ..out(t, 0.0, 0.0, 0.05, 0, 0.0)
         };
-        let mut s = RunStats::new(DriveMode::Motion, &colon(0.0, 0.0, 0.0), 0.0, &inp);
+        let mut s = RunStats::new(DriveMode::Motion, &colon(0.0, 0.0, 0.0), &inp);
         for (t, st, e) in [(0.1, 0.002, 1e-4), (0.2, 0.0045, 3e-4), (0.3, 0.003, 2e-4)] {
-            s.record(&colon(t, st, e), 0.0, &inp);
+            s.record(&colon(t, st, e), &inp);
         }
         let mut b = Vec::new();
         s.write_colon(&mut b, 35, 7).unwrap();

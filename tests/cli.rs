@@ -298,6 +298,8 @@ fn motion_driven_summary_reports_handle_force_torque_contacts_and_the_largest_wa
         "handle torque peak",
         "contacts      up to",
         "wall force    largest",
+        "Trainee metrics",
+        "push           peak",
     ] {
         assert!(stdout.contains(key), "summary lacks {key}:\n{stdout}");
     }
@@ -307,12 +309,20 @@ fn motion_driven_summary_reports_handle_force_torque_contacts_and_the_largest_wa
     assert!(force.iter().all(|f| f.1 >= 0.0), "pushing in: no pull");
     assert!((number_after(&stdout, "handle force  peak") - peak).abs() < 1e-4);
     assert!((number_after(&stdout, &format!("peak {peak:.4} N at t =")) - t_peak).abs() < 1e-6);
-    let mean = force.iter().map(|f| f.1).sum::<f64>() / force.len() as f64;
+    // The trainee metrics' time-weighted mean |F| (linear between steps): the trapezoid.
+    // From t = 0 (the initial state's handle force, 0: no step solved yet).
+    let k = header.iter().position(|h| h == "handle_force").unwrap();
+    assert_eq!((rows[0][0], rows[0][k]), (0.0, 0.0));
+    let area: f64 = rows
+        .windows(2)
+        .map(|w| 0.5 * (w[0][k].abs() + w[1][k].abs()) * (w[1][0] - w[0][0]))
+        .sum();
+    let mean = area / rows.last().unwrap()[0];
     let force_line = stdout
         .lines()
         .find(|l| l.starts_with("handle force"))
         .unwrap();
-    assert!((number_after(force_line, "mean") - mean).abs() < 1e-4);
+    assert!((number_after(force_line, "mean |F|") - mean).abs() < 1e-4);
     let (_, contacts) = max_of(&column(&header, &rows, "contact_count"));
     assert!(contacts >= 1.0, "the scope touches the wall in the bend");
     assert_eq!(number_after(&stdout, "contacts      up to"), contacts);

@@ -24,13 +24,22 @@
 //!   "motion_insertion.toml"` alone gives that file's drive mode and contact law).
 //! * outputs `handle_force`, `handle_torque`, `insertion_depth_actual`, `roll_angle_actual`,
 //!   `tip_position[1..3]`, `tip_direction[1..3]`, `max_contact_force`,
-//!   `contact_force[1..64]`, plus `handle_wrench[1..6]`, `colon_force[1..3]`,
+//!   `contact_force[1..128]`, plus `handle_wrench[1..6]`, `colon_force[1..3]`,
 //!   `colon_axial_force`, energies and powers (Real); the counts and codes are **Integer**
 //!   discrete outputs: `contact_count` (loaded wall contacts), `solver_iterations`,
 //!   `solver_status` (0 = not run yet, 1 = solved, 2 = almost solved). In co-simulation they
 //!   are those of the last internal step; in model exchange they change only at events:
 //!   `fmi2NewDiscreteStates` latches them, and `fmi2CompletedIntegratorStep` asks for a step
 //!   event when the contact count at the accepted state differs from the latched one.
+//! * trainee-metric outputs (the simulation's tracker, `ves_physics::metrics`, the same
+//!   numbers as the `metrics` CSV group and the `ves run` summary): Reals `tip_arc`,
+//!   `arc_reached`, `time_to_cecum` (−1 until reached), `advance_ratio`, `loop_excess`,
+//!   `extra_turning`, `writhe`, `loop_time_fraction`, `peak_push`, `peak_pull`, `mean_force`,
+//!   `peak_torque`, `push_over_fraction`, `wall_patch_force`, `wall_patch_peak`, `pain_index`,
+//!   `tether_force`, `pain_time`; Integers `advancing`, `loop_state` (0 none, 1 N, 2 alpha),
+//!   `loop_count`, `paradoxical_count`, `wall_warning_count`, `perforation_risk_count`,
+//!   `pain_episode_count` (in model exchange latched at events; a change at a completed
+//!   integrator step asks for a step event). They are restored with the FMU state.
 //! * calculated parameter `node_count`.
 //! * parameter `live_address` (String, empty = off): streams the instance to the VES monitor
 //!   (`ves view --live`) at that address ([`live`]); I/O beside the model, not in its state.
@@ -46,12 +55,12 @@
 //!   scenario-exact FMU declares exactly its colon nodes, and none of these for a rigid colon.
 //!
 //! **Generic and scenario-exact FMUs.** The scope discretization comes from the scenario, but
-//! FMI needs a fixed variable set: the generic table provides for [`vars::MAX_NODES`] = 64
-//! nodes (63 segments). `contact_force[i]` beyond the scenario's node count reads 0. The ME
-//! state vector has [`vars::N_STATES`] = 255 entries, `node_position[i,1..3]` (i = 1..64)
-//! then `segment_roll[j]` (j = 1..63); entries beyond the scenario's nodes/segments are
+//! FMI needs a fixed variable set: the generic table provides for [`vars::MAX_NODES`] = 128
+//! nodes (127 segments). `contact_force[i]` beyond the scenario's node count reads 0. The ME
+//! state vector has [`vars::N_STATES`] = 511 entries, `node_position[i,1..3]` (i = 1..128)
+//! then `segment_roll[j]` (j = 1..127); entries beyond the scenario's nodes/segments are
 //! padding: they read 0, setting them has no effect and their derivatives are 0. A scenario
-//! with more than 63 segments is refused with `fmi2Error`. `ves fmu build --scenario FILE`
+//! with more than 127 segments is refused with `fmi2Error`. `ves fmu build --scenario FILE`
 //! writes a **scenario-exact** FMU instead ([`package::build_scenario_fmu`]): the same binary
 //! with the scenario baked into `resources/baked_scenario.toml`, read at `fmi2Instantiate`
 //! ([`vars::for_resources`]); its table has exactly the scenario's nodes (4·nodes − 1 states,

@@ -9,6 +9,7 @@ use ves_fmi_export::{
     Category, EventInfo, FmuKind, FmuModel, InstantiateContext, Logger, ModelError, StepEvent,
     StepResult, Table,
 };
+use ves_physics::metrics::{Metrics, METRIC_FIELDS};
 use ves_physics::scenario::ColonBodySpec;
 use ves_physics::{
     DriveInputs, DriveMode, ModelMode, Scenario, ScenarioError, Simulation, State, StepError,
@@ -214,6 +215,9 @@ pub struct Latched {
     pub energy_retries: i32,
     #[serde(default)]
     pub energy_gain_steps: i32,
+    /// The Integer trainee metrics, by index in `METRIC_FIELDS` (0 for the Real ones).
+    #[serde(default)]
+    pub metrics: [i32; METRIC_FIELDS.len()],
 }
 
 impl Latched {
@@ -222,7 +226,14 @@ impl Latched {
             i32::try_from(v)
                 .map_err(|_| ModelError::error(format!("{name} = {v} does not fit an FMI Integer")))
         };
+        let mut metrics = [0; METRIC_FIELDS.len()];
+        for (k, f) in METRIC_FIELDS.iter().enumerate() {
+            if f.integer {
+                metrics[k] = int(f.name, o.metrics.value(k) as u64)?;
+            }
+        }
         Ok(Latched {
+            metrics,
             contact_count: int("contact_count", o.contact_count as u64)?,
             solver_iterations: int("solver_iterations", u64::from(o.solver_iterations))?,
             solver_status: o.solver_status.code(),
@@ -240,6 +251,7 @@ impl Latched {
             DiscreteOutput::HalvedRetries => self.halved_retries,
             DiscreteOutput::EnergyRetries => self.energy_retries,
             DiscreteOutput::EnergyGainSteps => self.energy_gain_steps,
+            DiscreteOutput::Metric(k) => self.metrics.get(k).copied().unwrap_or(0),
         }
     }
 }
@@ -254,6 +266,9 @@ pub struct RunSnapshot {
     /// The `colon_relayouts` output at the snapshot.
     #[serde(default)]
     pub colon_relayouts: u64,
+    /// The trainee-metrics tracker (history, not part of the physics `State`).
+    #[serde(default)]
+    pub metrics: Option<Metrics>,
 }
 
 /// The `VesEndoscope` model.
@@ -972,10 +987,15 @@ impl FmuModel for Endoscope {
         // importer's next fmi2GetDerivatives at this state reuses the evaluation).
         let (t, x, dx) = self.me_point()?;
         self.guard.record(t, &x, &dx);
+        // The trainee metrics advanced with the accepted step (`Simulation::
+        // completed_integrator_step`): a changed Integer metric is a step event too.
+        let metrics = Latched::of(&self.run.as_ref().expect("built").out)?.metrics;
         // A contact made or lost is a step event: the importer enters event mode, where
         // fmi2NewDiscreteStates latches the new contact count.
         Ok(StepEvent {
-            enter_event_mode: self.latched.is_some_and(|l| l.contact_count != count),
+            enter_event_mode: self
+                .latched
+                .is_some_and(|l| l.contact_count != count || l.metrics != metrics),
             terminate_simulation: false,
         })
     }
@@ -1000,6 +1020,7 @@ impl FmuModel for Endoscope {
                 k: r.grid.k,
                 colon_relayouts: (r.relayouts_offset + r.sim.stats().relayouts as i64).max(0)
                     as u64,
+                metrics: Some(r.sim.metrics().clone()),
             }),
         }
     }
@@ -1025,6 +1046,9 @@ impl FmuModel for Endoscope {
                     run.sim
                         .set_state(rs.state.clone())
                         .map_err(|e| ModelError::error(format!("FMU state: {e}")))?;
+                    if let Some(m) = &rs.metrics {
+                        run.sim.set_metrics(m.clone());
+                    }
                     // Restoring may rebuild the program's pattern: the count is the snapshot's.
                     run.relayouts_offset =
                         rs.colon_relayouts as i64 - run.sim.stats().relayouts as i64;

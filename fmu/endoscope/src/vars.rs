@@ -11,6 +11,7 @@
 //! | 15–18            | colon parameters `colon_bending_stiffness` … `colon_drag`         |
 //! | 20–49            | scalar outputs (handle, pose, contact force, energies)            |
 //! | 50–51            | colon outputs `max_tether_stretch`, `colon_elastic_energy`        |
+//! | 60 + k           | trainee metric k of `METRIC_FIELDS` that is a Real (`tip_arc` …)   |
 //! | 100 … 100+N−1    | `contact_force[1..N]`                                             |
 //! | 1000 …           | continuous states `node_position[i,c]` (3N), `segment_roll[j]` (N−1) |
 //! | 2000 …           | their derivatives                                                 |
@@ -19,7 +20,9 @@
 //! Integer: 0 `drive_mode`, 1 `node_count` (calculated parameter), outputs 2
 //! `contact_count`, 3 `solver_iterations`, 4 `solver_status`, 5 `halved_retries`, 6
 //! `energy_retries`, 7 `energy_gain_steps`, 8 `colon_relayouts`, 9 `colon_node_count`
-//! (calculated parameter). Boolean: 0 `use_scenario_program`. String: 0 `scenario` (generic
+//! (calculated parameter), 20 + k trainee metric k of `METRIC_FIELDS` that is an Integer
+//! (`advancing`, `loop_state`, `loop_count`, `paradoxical_count`, `wall_warning_count`,
+//! `perforation_risk_count`, `pain_episode_count`). Boolean: 0 `use_scenario_program`. String: 0 `scenario` (generic
 //! FMU only), 1 `live_address`.
 //!
 //! The deformable colon (`[colon.body]`, co-simulation only): the parameters override the
@@ -27,6 +30,10 @@
 //! initialization naming them); the outputs read 0 for a rigid colon. The generic table
 //! declares [`MAX_COLON_NODES`] colon nodes (padding reads 0); a scenario-exact FMU exactly
 //! its scenario's colon nodes, and no colon rows at all when its colon is rigid.
+//!
+//! The trainee metrics (`ves_physics::metrics`) are the simulation's own tracker, updated once
+//! per internal step (co-simulation) or per completed integrator step (model exchange, where
+//! the Integer ones change only at events: a change requests a step event).
 //!
 //! Two layouts ([`Layout`]):
 //! - the **generic** FMU: the scope discretization comes from the `scenario` parameter, but FMI
@@ -45,6 +52,7 @@ use ves_fmi_export::meta::{units, ves_meta};
 use ves_fmi_export::table::Access;
 use ves_fmi_export::{Causality, Initial, ModelError, Table, Var, VarSpec, VarType, Variability};
 use ves_modeldescription::{CoSimulationCaps, DefaultExperiment, FmuMeta, ModelExchangeCaps};
+use ves_physics::metrics::METRIC_FIELDS;
 use ves_physics::scenario::ColonBodySpec;
 use ves_physics::{DriveMode, Scenario, StepOutputs};
 
@@ -55,7 +63,7 @@ pub const MODEL_IDENTIFIER: &str = "VesEndoscope";
 
 /// Maximum number of scope nodes (handle … tip) the generic table provides for:
 /// scenarios with `scope.segments <= MAX_NODES - 1` are accepted.
-pub const MAX_NODES: usize = 64;
+pub const MAX_NODES: usize = 128;
 /// Maximum number of segments (`MAX_NODES - 1`).
 pub const MAX_SEGMENTS: usize = MAX_NODES - 1;
 /// Number of continuous states of the generic table (3 per node plus one roll per segment).
@@ -134,6 +142,8 @@ pub mod vr {
     /// Deformable colon outputs.
     pub const MAX_TETHER_STRETCH: u32 = 50;
     pub const COLON_ELASTIC_ENERGY: u32 = 51;
+    /// Trainee metric k of [`ves_physics::metrics::METRIC_FIELDS`] (a Real) = 60 + k.
+    pub const METRICS_REAL: u32 = 60;
     /// `contact_force[1..N]` = 100 ...
     pub const CONTACT_FORCE: u32 = 100;
     /// `colon_node_position[i,c]` = `COLON_NODE_POSITION + 3 (i-1) + (c-1)`.
@@ -163,6 +173,8 @@ pub mod vr {
     pub const COLON_RELAYOUTS: u32 = 8;
     /// Calculated parameter: colon body nodes of the loaded scenario (0 = rigid colon).
     pub const COLON_NODE_COUNT: u32 = 9;
+    /// Trainee metric k of [`ves_physics::metrics::METRIC_FIELDS`] (an Integer) = 20 + k.
+    pub const METRICS_INTEGER: u32 = 20;
     // ---- Boolean ----
     pub const USE_SCENARIO_PROGRAM: u32 = 0;
     // ---- String ----
@@ -203,6 +215,8 @@ pub enum DiscreteOutput {
     HalvedRetries,
     EnergyRetries,
     EnergyGainSteps,
+    /// Trainee metric k of [`ves_physics::metrics::METRIC_FIELDS`] (an Integer one).
+    Metric(usize),
 }
 
 /// The drive inputs a scenario prescribes at time `t`, evaluated in the scenario's own drive
@@ -1032,6 +1046,27 @@ fn build_table(layout: &Layout) -> Vec<Var<Endoscope>> {
         solve_deps(),
         output(|o| o.input_power),
     ));
+    for (k, f) in METRIC_FIELDS.iter().enumerate() {
+        let d = format!("Trainee metric: {}", f.description);
+        if f.integer {
+            rows.push(count(
+                f.name,
+                vr::METRICS_INTEGER + k as u32,
+                None,
+                &d,
+                DiscreteOutput::Metric(k),
+            ));
+        } else {
+            rows.push(out(
+                f.name,
+                vr::METRICS_REAL + k as u32,
+                f.unit,
+                &d,
+                solve_deps(),
+                output(move |o| o.metrics.value(k)),
+            ));
+        }
+    }
     if colon_nodes > 0 {
         rows.push(out(
             "max_tether_stretch",
@@ -1275,8 +1310,16 @@ mod tests {
             "contact_count",
             "max_contact_force",
             "contact_force[1]",
-            "contact_force[64]",
+            "contact_force[128]",
             "solver_iterations",
+            "tip_arc",
+            "advance_ratio",
+            "loop_state",
+            "loop_count",
+            "wall_warning_count",
+            "perforation_risk_count",
+            "paradoxical_count",
+            "pain_index",
             "colon_bending_stiffness",
             "colon_axial_stiffness",
             "colon_tether_scale",
@@ -1291,6 +1334,7 @@ mod tests {
             assert!(names.contains(&n), "{n} missing");
         }
         assert!(!names.contains(&"colon_node_position[129,1]"));
+        assert!(!names.contains(&"contact_force[129]"));
     }
 
     #[test]

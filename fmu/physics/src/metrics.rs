@@ -296,6 +296,96 @@ impl Default for MetricsOutputs {
     }
 }
 
+/// One column / FMU output of [`MetricsOutputs`]: every front end takes the names, units and
+/// meanings from [`METRIC_FIELDS`] and the values from [`MetricsOutputs::value`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MetricField {
+    pub name: &'static str,
+    /// SI unit (FMI spelling), `None` for a ratio, count or code.
+    pub unit: Option<&'static str>,
+    /// A count, flag or state code (an FMI Integer), else a Real.
+    pub integer: bool,
+    pub description: &'static str,
+}
+
+const fn field(
+    name: &'static str,
+    unit: Option<&'static str>,
+    integer: bool,
+    description: &'static str,
+) -> MetricField {
+    MetricField {
+        name,
+        unit,
+        integer,
+        description,
+    }
+}
+
+/// The live metrics, in [`MetricsOutputs::value`] order.
+pub const METRIC_FIELDS: [MetricField; 25] = [
+    field("tip_arc", Some("m"), false, "Arc length of the tip along the colon centreline (material arc length for a deformable colon; negative: still in the guide)"),
+    field("arc_reached", Some("m"), false, "Largest tip arc length so far"),
+    field("time_to_cecum", Some("s"), false, "First time the tip came within metrics.cecum_tolerance of the colon's end; -1 until then"),
+    field("advance_ratio", None, false, "Tip advance along the centreline per shaft advance over the last metrics.advance_window of shaft travel (1 = 1:1 response); held while the shaft is not moving"),
+    field("advancing", None, true, "1 while advance_ratio is live (the shaft travelled the window within metrics.advance_time_limit), else 0"),
+    field("loop_excess", Some("m"), false, "Excess length: insertion depth minus tip arc length, less its value at the start (about 0 while the scope follows the centreline)"),
+    field("extra_turning", Some("rad"), false, "Total turning of the scope inside the body minus that of the centreline up to the tip"),
+    field("writhe", None, false, "Writhe of the scope inside the body (Gauss double integral; about +-1 for a loop crossing itself)"),
+    field("loop_state", None, true, "Loop state: 0 none, 1 N-loop (excess length and extra turning), 2 alpha-loop (|writhe| >= metrics.alpha_writhe)"),
+    field("loop_count", None, true, "Loop episodes begun so far"),
+    field("loop_time_fraction", None, false, "Fraction of the elapsed time spent in a loop"),
+    field("paradoxical_count", None, true, "Paradoxical tip motion events so far (the shaft advanced metrics.paradox_advance while the tip went back metrics.paradox_retreat)"),
+    field("peak_push", Some("N"), false, "Largest push (positive handle force) so far"),
+    field("peak_pull", Some("N"), false, "Largest pull (negative handle force, as a magnitude) so far"),
+    field("mean_force", Some("N"), false, "Time-weighted mean |handle force| so far"),
+    field("peak_torque", Some("N.m"), false, "Largest |handle torque| so far"),
+    field("push_over_fraction", None, false, "Fraction of the elapsed time with the push above metrics.push_threshold (9.8 N: exceeded ~5 % of the time in real colonoscopy, Appleyard et al. 2000)"),
+    field("wall_patch_force", Some("N"), false, "Largest resultant of the contact forces on any metrics.patch_length of scope inside the body (the cap force with the tip)"),
+    field("wall_patch_peak", Some("N"), false, "Largest wall_patch_force so far"),
+    field("wall_warning_count", None, true, "Episodes of wall_patch_force >= metrics.wall_warning (14 N, Johnson et al. 2019)"),
+    field("perforation_risk_count", None, true, "Episodes of wall_patch_force >= metrics.perforation (47 N, Johnson et al. 2019)"),
+    field("pain_index", None, false, "Largest mesenteric tether stretch / metrics.pain_stretch (>= 1: painful; 0 for a rigid colon)"),
+    field("tether_force", Some("N"), false, "Summed mesenteric tether force of the deformable colon (0 for a rigid colon)"),
+    field("pain_episode_count", None, true, "Sustained-stretch episodes (pain_index >= 1 for metrics.pain_duration) so far"),
+    field("pain_time", Some("s"), false, "Total time of the sustained-stretch episodes"),
+];
+
+impl MetricsOutputs {
+    /// Value of field `k` of [`METRIC_FIELDS`] (counts, flags and codes as numbers).
+    #[must_use]
+    pub fn value(&self, k: usize) -> f64 {
+        match k {
+            0 => self.tip_arc,
+            1 => self.arc_reached,
+            2 => self.time_to_cecum,
+            3 => self.advance_ratio,
+            4 => f64::from(u8::from(self.advancing)),
+            5 => self.loop_excess,
+            6 => self.extra_turning,
+            7 => self.writhe,
+            8 => f64::from(self.loop_state.code()),
+            9 => f64::from(self.loop_count),
+            10 => self.loop_time_fraction,
+            11 => f64::from(self.paradoxical_count),
+            12 => self.peak_push,
+            13 => self.peak_pull,
+            14 => self.mean_force,
+            15 => self.peak_torque,
+            16 => self.push_over_fraction,
+            17 => self.wall_patch_force,
+            18 => self.wall_patch_peak,
+            19 => f64::from(self.wall_warning_count),
+            20 => f64::from(self.perforation_risk_count),
+            21 => self.pain_index,
+            22 => self.tether_force,
+            23 => f64::from(self.pain_episode_count),
+            24 => self.pain_time,
+            _ => f64::NAN,
+        }
+    }
+}
+
 /// One loop episode.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LoopEpisode {
@@ -951,6 +1041,25 @@ mod tests {
         (0..=n)
             .map(|i| V3::new(depth - (n - i) as f64 * l, 0.0, 0.0))
             .collect()
+    }
+
+    #[test]
+    fn every_field_has_a_value_and_the_integers_are_whole() {
+        let o = MetricsOutputs {
+            loop_state: LoopState::Alpha,
+            loop_count: 3,
+            advancing: true,
+            ..MetricsOutputs::default()
+        };
+        for (k, f) in METRIC_FIELDS.iter().enumerate() {
+            let v = o.value(k);
+            assert!(v.is_finite(), "{}", f.name);
+            if f.integer {
+                assert_eq!(v, v.round(), "{}", f.name);
+            }
+        }
+        assert!(o.value(METRIC_FIELDS.len()).is_nan());
+        assert_eq!((o.value(8), o.value(9), o.value(4)), (2.0, 3.0, 1.0));
     }
 
     #[test]

@@ -495,7 +495,8 @@ pub struct OutputSpec {
     #[serde(default = "default_every")]
     pub every: usize,
     /// Column groups: any of `handle`, `wrench`, `tip`, `energy`, `solver`, `contacts`, `nodes`,
-    /// `contact_vectors` (per-node contact force vector and stick/slip state, for the monitor).
+    /// `contact_vectors` (per-node contact force vector and stick/slip state, for the monitor),
+    /// `colon` (deformable colon), `metrics` (the trainee metrics).
     #[serde(default = "default_fields")]
     pub fields: Vec<String>,
 }
