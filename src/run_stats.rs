@@ -44,12 +44,6 @@ impl Peak {
             *self = Peak { value: v, time: t };
         }
     }
-    /// Keeps `v` at `t` if its magnitude is larger than the peak's so far.
-    fn max_abs(&mut self, v: f64, t: f64) {
-        if self.value.is_nan() || v.abs() > self.value.abs() {
-            *self = Peak { value: v, time: t };
-        }
-    }
 }
 
 /// Range of a prescribed input over the run.
