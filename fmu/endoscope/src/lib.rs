@@ -36,7 +36,7 @@
 //!   `arc_reached`, `time_to_cecum` (−1 until reached), `advance_ratio`, `loop_excess`,
 //!   `extra_turning`, `writhe`, `loop_time_fraction`, `peak_push`, `peak_pull`, `mean_force`,
 //!   `peak_torque`, `push_over_fraction`, `wall_patch_force`, `wall_patch_peak`, `pain_index`,
-//!   `tether_force`, `pain_time`; Integers `advancing`, `loop_state` (0 none, 1 N, 2 alpha),
+//!   `mesentery_force`, `pain_time`; Integers `advancing`, `loop_state` (0 none, 1 N, 2 alpha),
 //!   `loop_count`, `paradoxical_count`, `wall_warning_count`, `perforation_risk_count`,
 //!   `pain_episode_count` (in model exchange latched at events; a change at a completed
 //!   integrator step asks for a step event). They are restored with the FMU state.

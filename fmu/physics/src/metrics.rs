@@ -258,7 +258,7 @@ pub struct MetricsOutputs {
     /// Largest tether stretch / pain stretch (0 for a rigid colon).
     pub pain_index: f64,
     /// Summed tether force Σ k_i |y_i − y_i⁰| [N] (0 for a rigid colon).
-    pub tether_force: f64,
+    pub mesentery_force: f64,
     /// Sustained-stretch episodes so far and their total time [s].
     pub pain_episode_count: u32,
     pub pain_time: f64,
@@ -289,7 +289,7 @@ impl Default for MetricsOutputs {
             wall_warning_count: 0,
             perforation_risk_count: 0,
             pain_index: 0.0,
-            tether_force: 0.0,
+            mesentery_force: 0.0,
             pain_episode_count: 0,
             pain_time: 0.0,
         }
@@ -346,7 +346,7 @@ pub const METRIC_FIELDS: [MetricField; 25] = [
     field("wall_warning_count", None, true, "Episodes of wall_patch_force >= metrics.wall_warning (14 N, Johnson et al. 2019)"),
     field("perforation_risk_count", None, true, "Episodes of wall_patch_force >= metrics.perforation (47 N, Johnson et al. 2019)"),
     field("pain_index", None, false, "Largest mesenteric tether stretch / metrics.pain_stretch (>= 1: painful; 0 for a rigid colon)"),
-    field("tether_force", Some("N"), false, "Summed mesenteric tether force of the deformable colon (0 for a rigid colon)"),
+    field("mesentery_force", Some("N"), false, "Summed mesenteric tether force of the deformable colon (0 for a rigid colon)"),
     field("pain_episode_count", None, true, "Sustained-stretch episodes (pain_index >= 1 for metrics.pain_duration) so far"),
     field("pain_time", Some("s"), false, "Total time of the sustained-stretch episodes"),
 ];
@@ -378,7 +378,7 @@ impl MetricsOutputs {
             19 => f64::from(self.wall_warning_count),
             20 => f64::from(self.perforation_risk_count),
             21 => self.pain_index,
-            22 => self.tether_force,
+            22 => self.mesentery_force,
             23 => f64::from(self.pain_episode_count),
             24 => self.pain_time,
             _ => f64::NAN,
@@ -721,13 +721,13 @@ impl Metrics {
         self.out.perforation_risk_count = self.perforations.count;
 
         // Pain.
-        let (stretch, tether_force) = match body {
+        let (stretch, mesentery_force) = match body {
             Some(b) if o.colon_nodes.len() == b.n_nodes() => tether_load(b, &o.colon_nodes),
             _ => (0.0, 0.0),
         };
         let index = stretch / sp.pain_stretch;
         self.out.pain_index = index;
-        self.out.tether_force = tether_force;
+        self.out.mesentery_force = mesentery_force;
         self.pain_peak = self.pain_peak.max(index);
         self.update_pain(index, t, dt);
 
