@@ -20,6 +20,7 @@
 //!            assemble.rs   P, q, A, b and the scaling from f, H, slots and drive targets
 //!            solve.rs      the Clarabel call: program in, Solution (v, γ, status) out
 //!  step.rs                 the step: solve, read back, integrate; halving and energy guard
+//!  metrics.rs              trainee metrics, live: advance ratio, loops, force envelope
 //!  runner.rs, schedule.rs  scripted runs; drive schedules over time
 //! ```
 //!
@@ -128,6 +129,7 @@ pub mod drive;
 pub mod error;
 pub mod expert;
 pub mod geometry;
+pub mod metrics;
 pub mod outputs;
 pub mod runner;
 pub mod scenario;
@@ -139,6 +141,7 @@ pub mod step;
 
 pub use conic::ConicProblem;
 pub use error::{ScenarioError, StepError};
+pub use metrics::{LoopState, Metrics, MetricsOutputs, MetricsSpec, MetricsSummary};
 pub use outputs::{ContactOutput, SolveStatus, SolverStats, StepOutputs};
 pub use runner::{RunSummary, Runner};
 pub use scenario::{DriveMode, ModelMode, Scenario};

@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::anatomy::{self, AnatomyError, Format, ImportOptions, Problem, Units};
 use crate::error::ScenarioError;
+pub use crate::metrics::MetricsSpec;
 use crate::schedule::Schedule;
 
 /// The VES paper's Fig. 12 scenario (embedded; the FMU's default scenario).
@@ -71,6 +72,9 @@ pub struct Scenario {
     pub solver: SolverSpec,
     #[serde(default)]
     pub output: OutputSpec,
+    /// Thresholds of the trainee metrics ([`crate::metrics`]); every one has a default.
+    #[serde(default, skip_serializing_if = "MetricsSpec::is_default")]
+    pub metrics: MetricsSpec,
 }
 
 fn default_gravity() -> [f64; 3] {
@@ -594,7 +598,8 @@ pub struct OutputSpec {
     #[serde(default = "default_every")]
     pub every: usize,
     /// Column groups: any of `handle`, `wrench`, `tip`, `energy`, `solver`, `contacts`, `nodes`,
-    /// `contact_vectors` (per-node contact force vector and stick/slip state, for the monitor).
+    /// `contact_vectors` (per-node contact force vector and stick/slip state, for the monitor),
+    /// `colon` (deformable colon), `metrics` (the trainee metrics).
     #[serde(default = "default_fields")]
     pub fields: Vec<String>,
 }
@@ -619,7 +624,7 @@ impl Default for OutputSpec {
 }
 
 /// Known output groups (`colon`: the deformable colon's node positions, largest tether
-/// stretch and elastic energy; only with `[colon.body]`).
+/// stretch and elastic energy; only with `[colon.body]`; `metrics`: the trainee metrics).
 pub const OUTPUT_GROUPS: &[&str] = &[
     "handle",
     "wrench",
@@ -630,6 +635,7 @@ pub const OUTPUT_GROUPS: &[&str] = &[
     "nodes",
     "contact_vectors",
     "colon",
+    "metrics",
 ];
 
 /// Fields of earlier scenario versions whose meaning moved, with what replaces them.
@@ -863,6 +869,7 @@ impl Scenario {
             solver: SolverSpec::default(),
             output: OutputSpec::default(),
             planar: false,
+            metrics: MetricsSpec::default(),
         }
     }
 
@@ -1143,6 +1150,7 @@ impl Scenario {
                 });
             }
         }
+        self.metrics.validate()?;
         Ok(())
     }
 
