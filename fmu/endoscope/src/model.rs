@@ -362,6 +362,14 @@ impl Endoscope {
                 ));
             }
             self.check_colon(&sc)?;
+            if self.cfg.use_scenario_program && sc.drive.expert.is_some() {
+                return Err(ModelError::error(
+                    "use_scenario_program with a scenario whose drive is the scripted expert \
+                     ([drive.expert]): the expert is a program of `ves run`, not a schedule the \
+                     FMU replays; drive the insertion, roll and angulation inputs instead \
+                     (use_scenario_program = false)",
+                ));
+            }
             if self.kind == FmuKind::ModelExchange && sc.colon.body.is_some() {
                 return Err(ModelError::error(
                     "model exchange with a deformable colon ([colon.body]) is not supported: \

@@ -40,7 +40,12 @@ pub const EXAMPLE_SCENARIOS: &[(&str, &str)] = &[
         DEFORMABLE_EXAMPLE,
         include_str!("../resources/deformable_bend.toml"),
     ),
+    (ADULT_EXAMPLE, ves_physics::scenario::ADULT_SCENARIO_TOML),
 ];
+
+/// The adult colonoscopy of `ves run` (77 nodes, a deformable colon; co-simulation only). Its
+/// scripted expert is a program of `ves run`: in the FMU the inputs drive the scope.
+pub const ADULT_EXAMPLE: &str = "adult_colonoscopy.toml";
 
 /// The shipped example with a deformable colon (`[colon.body]`; co-simulation only).
 pub const DEFORMABLE_EXAMPLE: &str = "deformable_bend.toml";

@@ -300,3 +300,47 @@ fn fmu_state_restores_the_deformable_colon() {
     assert!(same_bits(&first, &again), "restored run differs");
     assert!(first[2] >= 1.0, "relayouts happened in between");
 }
+
+/// The adult colonoscopy (77 nodes, a 61-node deformable colon) fits the generic FMU and runs
+/// in co-simulation driven by its inputs: 1 s at 4 cm/s moves the tip 4 cm along the colon
+/// (within 5 mm: the rectum answers 1:1); its scripted expert is refused as a scenario
+/// program, with the reason.
+#[test]
+fn adult_colonoscopy_fits_the_generic_fmu_and_runs_from_its_inputs() {
+    use ves_endoscope_fmu::package::ADULT_EXAMPLE;
+    use ves_physics::metrics::METRIC_FIELDS;
+    let tip_arc = vr::METRICS_REAL
+        + METRIC_FIELDS
+            .iter()
+            .position(|f| f.name == "tip_arc")
+            .expect("tip_arc metric") as u32;
+    let mut inst = cs("adult_cs");
+    set_scenario(&mut inst, ADULT_EXAMPLE);
+    inst.set_real(&[vr::INSERTION_DEPTH], &[0.05]).unwrap();
+    init(&mut inst, 0.0, None);
+    assert_eq!(get_int(&mut inst, vr::NODE_COUNT), 77);
+    let s0 = get1(&mut inst, tip_arc);
+    let h = 0.02;
+    for k in 0..50 {
+        let t = k as f64 * h;
+        inst.set_real(&[vr::INSERTION_DEPTH], &[0.05 + 0.04 * (t + h)])
+            .unwrap();
+        inst.do_step(t, h, true).expect("doStep");
+    }
+    let s1 = get1(&mut inst, tip_arc);
+    assert!(((s1 - s0) - 0.04).abs() <= 0.005, "tip arc {s0} -> {s1}");
+    assert!(get1(&mut inst, vr::HANDLE_FORCE).is_finite());
+
+    let mut inst = cs("adult_program");
+    set_scenario(&mut inst, ADULT_EXAMPLE);
+    inst.set_boolean(&[vr::USE_SCENARIO_PROGRAM], &[1]).unwrap();
+    FmiInstance::enter_initialization_mode(&mut inst, None, 0.0, None).unwrap();
+    assert!(FmiInstance::exit_initialization_mode(&mut inst).is_err());
+    assert!(
+        messages("adult_program")
+            .iter()
+            .any(|m| m.contains("drive.expert") && m.contains("use_scenario_program")),
+        "{:?}",
+        messages("adult_program")
+    );
+}

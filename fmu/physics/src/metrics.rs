@@ -330,7 +330,7 @@ pub const METRIC_FIELDS: [MetricField; 25] = [
     field("advance_ratio", None, false, "Tip advance along the centreline per shaft advance over the last metrics.advance_window of shaft travel (1 = 1:1 response); held while the shaft is not moving"),
     field("advancing", None, true, "1 while advance_ratio is live (the shaft travelled the window within metrics.advance_time_limit), else 0"),
     field("loop_excess", Some("m"), false, "Excess length: insertion depth minus tip arc length, less its value at the start (about 0 while the scope follows the centreline)"),
-    field("extra_turning", Some("rad"), false, "Total turning of the scope inside the body minus that of the centreline up to the tip"),
+    field("extra_turning", Some("rad"), false, "Total turning of the scope inside the body minus that of the centreline up to the tip (a deformable colon's rest centreline)"),
     field("writhe", None, false, "Writhe of the scope inside the body (Gauss double integral; about +-1 for a loop crossing itself)"),
     field("loop_state", None, true, "Loop state: 0 none, 1 N-loop (excess length and extra turning), 2 alpha-loop (|writhe| >= metrics.alpha_writhe)"),
     field("loop_count", None, true, "Loop episodes begun so far"),
@@ -657,8 +657,14 @@ impl Metrics {
         let out = &mut self.out;
         out.loop_excess = depth - s_tip - self.offset;
         let entry = self.xi[self.xi.len() - 1] - depth;
-        out.extra_turning = scope_turning(&o.nodes, &self.xi, entry)
-            - centreline_turning(tube.points(), tube.arc_lengths(), s_tip);
+        // Against the anatomy's own course: a deformable colon's rest centreline (a loop of
+        // the mobile sigmoid carries the colon with it, so the moved centreline turns with
+        // the scope), else the tube's.
+        let reference = match body {
+            Some(b) => centreline_turning(&b.rest, &b.rest_s, s_tip),
+            None => centreline_turning(tube.points(), tube.arc_lengths(), s_tip),
+        };
+        out.extra_turning = scope_turning(&o.nodes, &self.xi, entry) - reference;
         out.writhe = writhe(&o.nodes, &self.xi, entry);
         self.max_excess = self.max_excess.max(out.loop_excess);
         let before = out.loop_state;
