@@ -520,6 +520,7 @@ mod tests {
                 funnel_length: 0.02,
                 sample_spacing: 1e-3,
                 body: None,
+                segments: Vec::new(),
             };
             Tracker {
                 tube: Tube::new(&spec, 0.006, 1.0),

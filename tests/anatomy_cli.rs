@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use ves_physics::colon::Tube;
-use ves_physics::scenario::{CentrelineSpec, RadiusSpec, DEFAULT_SCENARIO_TOML};
+use ves_physics::scenario::{CentrelineSpec, RadiusSpec, FIG12_SCENARIO_TOML};
 use ves_physics::Scenario;
 
 fn ves() -> Command {
@@ -61,12 +61,12 @@ fn import_prints_a_colon_fragment_and_a_summary() {
 #[test]
 fn export_of_an_anatomy_scenario_imports_back_to_the_same_colon() {
     std::fs::copy(shipped_csv(), tmp("patient.csv")).unwrap();
-    let start = DEFAULT_SCENARIO_TOML.find("[colon]").unwrap();
-    let end = DEFAULT_SCENARIO_TOML.find("[contact]").unwrap();
+    let start = FIG12_SCENARIO_TOML.find("[colon]").unwrap();
+    let end = FIG12_SCENARIO_TOML.find("[contact]").unwrap();
     let text = format!(
         "{}[colon]\ncentreline = {{ kind = \"anatomy\", file = \"patient.csv\", units = \"mm\" }}\n{}",
-        &DEFAULT_SCENARIO_TOML[..start],
-        &DEFAULT_SCENARIO_TOML[end..]
+        &FIG12_SCENARIO_TOML[..start],
+        &FIG12_SCENARIO_TOML[end..]
     );
     let scenario = tmp("anatomy.toml");
     std::fs::write(&scenario, &text).unwrap();

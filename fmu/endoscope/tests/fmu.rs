@@ -430,7 +430,7 @@ fn scenario_with_an_anatomy_file() {
     let csv = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../physics/tests/data/small_colon.csv");
     std::fs::copy(&csv, dir.join("patient.csv")).unwrap();
-    let base = ves_physics::scenario::DEFAULT_SCENARIO_TOML;
+    let base = ves_physics::scenario::FIG12_SCENARIO_TOML;
     let (start, end) = (
         base.find("[colon]").unwrap(),
         base.find("[contact]").unwrap(),

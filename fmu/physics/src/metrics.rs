@@ -1020,6 +1020,7 @@ mod tests {
             funnel_length: 0.02,
             sample_spacing: 1e-3,
             body: None,
+            segments: Vec::new(),
         };
         Tube::new(&spec, 0.006, 2.0)
     }

@@ -5,7 +5,7 @@ use std::path::Path;
 use ves_physics::anatomy::Problem;
 use ves_physics::colon::Tube;
 use ves_physics::colon_body::ColonBody;
-use ves_physics::scenario::{CentrelineSpec, RadiusSpec, DEFAULT_SCENARIO_TOML};
+use ves_physics::scenario::{CentrelineSpec, RadiusSpec, FIG12_SCENARIO_TOML};
 use ves_physics::{Scenario, ScenarioError, Simulation};
 
 /// Reads files relative to tests/data.
@@ -18,12 +18,12 @@ fn read(name: &str) -> Result<Vec<u8>, String> {
 
 /// The default scenario with its colon replaced by `colon` (the body of a `[colon]` table).
 fn with_colon(colon: &str) -> String {
-    let start = DEFAULT_SCENARIO_TOML.find("[colon]").unwrap();
-    let end = DEFAULT_SCENARIO_TOML.find("[contact]").unwrap();
+    let start = FIG12_SCENARIO_TOML.find("[colon]").unwrap();
+    let end = FIG12_SCENARIO_TOML.find("[contact]").unwrap();
     format!(
         "{}[colon]\n{colon}\n{}",
-        &DEFAULT_SCENARIO_TOML[..start],
-        &DEFAULT_SCENARIO_TOML[end..]
+        &FIG12_SCENARIO_TOML[..start],
+        &FIG12_SCENARIO_TOML[end..]
     )
 }
 
