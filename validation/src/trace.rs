@@ -202,6 +202,24 @@ impl Trace {
         self.frames.iter().map(|fr| (fr.t, f(fr))).collect()
     }
 
+    /// The trace without frames, its tube moved to frame `f`'s colon nodes (a deformable
+    /// colon; a rigid one stays): what a picture of that instant draws.
+    #[must_use]
+    pub fn at_frame(&self, f: &Frame) -> Trace {
+        Trace {
+            frames: Vec::new(),
+            tube: self
+                .tube
+                .moved(&f.colon_nodes)
+                .unwrap_or_else(|| self.tube.clone()),
+            name: self.name.clone(),
+            scope_radius: self.scope_radius,
+            steps: self.steps,
+            stats: self.stats,
+            wall_seconds: self.wall_seconds,
+        }
+    }
+
     /// The frame nearest to time `t`.
     #[must_use]
     pub fn frame_at(&self, t: f64) -> &Frame {

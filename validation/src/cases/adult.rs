@@ -335,14 +335,7 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutput> {
         let t_end = tr.frames.last().map_or(0.0, |f| f.t);
         for col in 0..3 {
             let f = tr.frame_at(t_end * (col as f64 + 1.0) / 3.0);
-            let at = Trace {
-                frames: Vec::new(),
-                tube: tr
-                    .tube
-                    .moved(&f.colon_nodes)
-                    .unwrap_or_else(|| tr.tube.clone()),
-                ..tr.clone()
-            };
+            let at = tr.at_frame(f);
             draw_scene(
                 &cells[row * 3 + col],
                 &at,

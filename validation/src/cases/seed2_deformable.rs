@@ -14,7 +14,7 @@ use crate::plot::{draw_panel, init_fonts, perr, Panel, Series, PALETTE};
 use crate::scene::{
     bounds, draw_scene, force_scale, Projection, SceneStyle, CAPTION, LABEL_BOTTOM, LABEL_LEFT,
 };
-use crate::trace::{run_scenario, Frame, Trace};
+use crate::trace::{run_scenario, Frame};
 
 /// The scenario file text (`validation/cases/seed2_deformable.toml`).
 pub const SCENARIO_TOML: &str = include_str!("../../cases/seed2_deformable.toml");
@@ -219,14 +219,7 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutput> {
     let t_end = last.t;
     for (k, cell) in cells.iter().enumerate() {
         let f = tr.frame_at(t_end * (k as f64 + 1.0) / 4.0);
-        let at = Trace {
-            frames: Vec::new(),
-            tube: tr
-                .tube
-                .moved(&f.colon_nodes)
-                .unwrap_or_else(|| tr.tube.clone()),
-            ..tr.clone()
-        };
+        let at = tr.at_frame(f);
         draw_scene(
             cell,
             &at,
