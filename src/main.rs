@@ -19,6 +19,7 @@ mod view_cmd;
 
 use std::path::PathBuf;
 
+use anyhow::Context;
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
@@ -296,9 +297,15 @@ fn main() -> std::process::ExitCode {
             ScenarioAction::Show { case } => ves_physics::Scenario::case_toml(&case)
                 .map(|t| print!("{t}"))
                 .map_err(anyhow::Error::from),
-            ScenarioAction::Check { file } => run_cmd::load_scenario(Some(&file), None).map(|s| {
-                println!("{}: ok ({})", file.display(), s.name);
-            }),
+            ScenarioAction::Check { file } => {
+                run_cmd::load_scenario(Some(&file), None).and_then(|s| {
+                    // What `ves run` would also refuse: an insertion beyond the scope.
+                    s.check_insertion_range()
+                        .with_context(|| format!("in scenario {}", file.display()))?;
+                    println!("{}: ok ({})", file.display(), s.name);
+                    Ok(())
+                })
+            }
         },
     };
     match r {

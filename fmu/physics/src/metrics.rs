@@ -509,7 +509,9 @@ pub struct Metrics {
     max_excess: f64,
     loops: Vec<LoopEpisode>,
     paradoxical_times: Vec<f64>,
-    min_ratio: f64,
+    /// Lowest advance ratio so far (None before the first: the FMU state is JSON, which has
+    /// no infinity).
+    min_ratio: Option<f64>,
     peak_push_time: f64,
     peak_pull_time: f64,
     warnings: ThresholdEpisodes,
@@ -577,7 +579,7 @@ impl Metrics {
             max_excess: 0.0,
             loops: Vec::with_capacity(MAX_RECORDED),
             paradoxical_times: Vec::with_capacity(MAX_RECORDED),
-            min_ratio: f64::INFINITY,
+            min_ratio: None,
             peak_push_time: -1.0,
             peak_pull_time: -1.0,
             warnings: ThresholdEpisodes::new(),
@@ -638,7 +640,7 @@ impl Metrics {
             let r = (s_tip - k.s_tip) / (depth - k.depth);
             self.out.advance_ratio = r;
             self.out.advancing = true;
-            self.min_ratio = self.min_ratio.min(r);
+            self.min_ratio = Some(self.min_ratio.map_or(r, |m| m.min(r)));
         } else {
             self.out.advancing = false;
         }
@@ -853,11 +855,7 @@ impl Metrics {
             loop_time: self.loop_time,
             max_excess: self.max_excess,
             paradoxical_times: self.paradoxical_times.clone(),
-            min_advance_ratio: if self.min_ratio.is_finite() {
-                self.min_ratio
-            } else {
-                self.out.advance_ratio
-            },
+            min_advance_ratio: self.min_ratio.unwrap_or(self.out.advance_ratio),
             peak_push_time: self.peak_push_time,
             peak_pull_time: self.peak_pull_time,
             wall_warnings: self.warnings.clone(),

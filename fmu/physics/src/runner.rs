@@ -49,8 +49,10 @@ pub struct Runner {
 }
 
 impl Runner {
-    /// Builds the simulation of `scenario`.
+    /// Builds the simulation of `scenario`; refuses an insertion schedule that leaves the
+    /// scope's length within the run ([`Scenario::check_insertion_range`]).
     pub fn new(scenario: &Scenario) -> Result<Runner, ScenarioError> {
+        scenario.check_insertion_range()?;
         let sim = Simulation::new(scenario)?;
         let expert = scenario
             .drive

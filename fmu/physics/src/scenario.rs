@@ -1154,22 +1154,31 @@ impl Scenario {
         Ok(())
     }
 
-    /// Drive programs that leave what the device can do: an insertion beyond the scope's
-    /// working length (the handle would enter the body) or below zero, an angulation beyond
-    /// the wheels' stops; the expert's program and its exclusivity with the schedules.
-    fn validate_drive_ranges(&self) -> Result<(), ScenarioError> {
+    /// A motion-mode insertion schedule that leaves the scope's working length (the handle
+    /// would enter the body) or goes below zero within `duration` — what a run to the end
+    /// ([`crate::Runner`]) would prescribe. (Not part of [`Self::validate`]: a simulation
+    /// stepped by its caller, an FMU, runs for as long as its caller says.)
+    pub fn check_insertion_range(&self) -> Result<(), ScenarioError> {
         let d = &self.drive;
         let len = self.scope.length;
-        if d.mode == DriveMode::Motion {
+        if d.mode == DriveMode::Motion && d.expert.is_none() {
             let (lo, hi) = d.insertion.bounds(self.duration);
             if hi > len || lo < 0.0 {
                 return Err(ScenarioError::Invalid {
                     field: "drive.insertion".into(),
-                    value: format!("{lo} .. {hi} m over the run"),
+                    value: format!("{lo} .. {hi} m over the run ({} s)", self.duration),
                     allowed: format!("within 0 ..= scope.length ({len} m)"),
                 });
             }
         }
+        Ok(())
+    }
+
+    /// Drive programs that leave what the device can do: an angulation beyond the wheels'
+    /// stops; the expert's program and its exclusivity with the schedules.
+    fn validate_drive_ranges(&self) -> Result<(), ScenarioError> {
+        let d = &self.drive;
+        let len = self.scope.length;
         if let Some(b) = &self.scope.bending_section {
             for (field, sched, lim) in [
                 ("drive.angulation_ud", &d.angulation_ud, b.max_up_down),
@@ -1566,13 +1575,14 @@ mod tests {
     fn insertion_beyond_the_scope_is_rejected() {
         let text = ADULT_SCENARIO_TOML.to_string();
         let over = "[drive]\nmode = \"motion\"\ninsertion = { kind = \"ramp\", start = 0.05, rate = 0.05 }\n";
-        let err = Scenario::from_toml_str(&overlay(&text, over).unwrap())
-            .unwrap_err()
-            .to_string();
+        let long = Scenario::from_toml_str(&overlay(&text, over).unwrap()).unwrap();
+        let err = long.check_insertion_range().unwrap_err().to_string();
         assert!(
             err.contains("drive.insertion") && err.contains("scope.length"),
             "{err}"
         );
+        let err = crate::Runner::new(&long).unwrap_err().to_string();
+        assert!(err.contains("drive.insertion"), "{err}");
         let over =
             "[drive]\nmode = \"motion\"\nangulation_ud = { kind = \"constant\", value = 3.5 }\n";
         let err = Scenario::from_toml_str(&overlay(&text, over).unwrap())
