@@ -249,9 +249,9 @@ describe("replay of a recorded run", () => {
   let page;
 
   before(async () => {
-    // The README's run: the default scenario (VES Fig. 12), 60 s, 601 rows.
+    // The Fig. 12 case (VES Fig. 12), 60 s, 601 rows.
     csvFile = path.join(work, "fig12.csv");
-    await run(["run", "--out", csvFile, "--quiet"]);
+    await run(["run", "--case", "fig12", "--out", csvFile, "--quiet"]);
     csv = readCsv(csvFile);
     view = start(["view", csvFile, "--addr", "127.0.0.1:0"], /monitor +(http:\/\/\S+)/);
     const [, url] = await view.ready;
