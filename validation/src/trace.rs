@@ -3,6 +3,7 @@
 
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
+use ves_physics::metrics::MetricsOutputs;
 use ves_physics::{Runner, Scenario, Simulation, SolverStats, StepOutputs};
 
 /// One recorded instant.
@@ -36,6 +37,9 @@ pub struct Frame {
     /// Deformable colon: largest tethered-node displacement from rest [m].
     #[serde(default)]
     pub max_tether_stretch: f64,
+    /// The live trainee metrics of the step (tip arc, advance ratio, loop state, …).
+    #[serde(default)]
+    pub metrics: MetricsOutputs,
 }
 
 fn a3(v: &nalgebra::Vector3<f64>) -> [f64; 3] {
@@ -60,6 +64,7 @@ impl Frame {
             max_penetration: o.max_penetration,
             colon_nodes: o.colon_nodes.iter().map(a3).collect(),
             max_tether_stretch: o.max_tether_stretch,
+            metrics: o.metrics,
         }
     }
 }

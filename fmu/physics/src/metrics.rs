@@ -23,10 +23,16 @@
 //!   a scope following the centreline reads ≈ 0), the extra turning (∫|κ|ds of the scope
 //!   inside the body minus that of the centreline over [0, s_tip]) and the writhe of the
 //!   scope inside the body (Gauss double integral, exact per segment pair: Klenin and
-//!   Langowski, "Computation of writhe in modeling of supercoiled DNA", 2000). N-loop:
-//!   excess and extra turning above their thresholds, |writhe| < `alpha_writhe`; alpha-loop:
-//!   |writhe| ≥ `alpha_writhe` (a loop that crosses itself has |Wr| ≈ 1). A loop ends when
-//!   the quantities that made it fall below `loop_release` × their thresholds (hysteresis).
+//!   Langowski, "Computation of writhe in modeling of supercoiled DNA", 2000). N-loop: the
+//!   excess at or above `loop_excess`, |writhe| < `alpha_writhe` — scope pushed in that the
+//!   tip's anatomical position does not account for, stored in a bowed, stretched mobile
+//!   segment (the clinical sign: more scope inserted than the segment reached needs);
+//!   alpha-loop: |writhe| ≥ `alpha_writhe` (a loop that crosses itself has |Wr| ≈ 1). A loop
+//!   ends when the quantity that made it falls below `loop_release` × its threshold
+//!   (hysteresis). The extra turning is reported, not thresholded: a scope that cuts the
+//!   corners of a tortuous lumen (or straightens a mobile one) turns less than its
+//!   centreline, by more than a loop adds (−100…−200° through the adult sigmoid), so it
+//!   cannot tell a loop by its sign.
 //! - **Paradoxical tip motion**: the shaft advanced by ≥ `paradox_advance` (within the time
 //!   limit) while the tip went back by ≥ `paradox_retreat`; one event per onset.
 //! - **Handle force**: peak push and pull, time-weighted mean |force|, peak |torque|, and the
@@ -72,8 +78,6 @@ pub struct MetricsSpec {
     pub advance_time_limit: f64,
     /// Excess length of an N-loop [m] (detector choice: 5 cm).
     pub loop_excess: f64,
-    /// Extra turning of an N-loop over the centreline's [deg] (detector choice: 90°).
-    pub loop_turning: f64,
     /// |writhe| of an alpha loop (detector choice: 0.5; a loop crossing itself has ≈ 1).
     pub alpha_writhe: f64,
     /// A loop ends when its quantities fall below this fraction of their thresholds
@@ -110,7 +114,6 @@ impl Default for MetricsSpec {
             advance_window: 0.02,
             advance_time_limit: 2.0,
             loop_excess: 0.05,
-            loop_turning: 90.0,
             alpha_writhe: 0.5,
             loop_release: 0.7,
             paradox_advance: 0.01,
@@ -149,7 +152,6 @@ impl MetricsSpec {
         pos("advance_window", self.advance_window)?;
         pos("advance_time_limit", self.advance_time_limit)?;
         pos("loop_excess", self.loop_excess)?;
-        pos("loop_turning", self.loop_turning)?;
         pos("alpha_writhe", self.alpha_writhe)?;
         pos("paradox_advance", self.paradox_advance)?;
         pos("paradox_retreat", self.paradox_retreat)?;
@@ -183,7 +185,7 @@ impl MetricsSpec {
 pub enum LoopState {
     #[default]
     None,
-    /// Excess length with extra turning, not crossing itself (the sigmoid N-loop).
+    /// Excess length, not crossing itself (the sigmoid N-loop).
     N,
     /// The scope crosses itself (|writhe| ≈ 1).
     Alpha,
@@ -332,7 +334,7 @@ pub const METRIC_FIELDS: [MetricField; 25] = [
     field("loop_excess", Some("m"), false, "Excess length: insertion depth minus tip arc length, less its value at the start (about 0 while the scope follows the centreline)"),
     field("extra_turning", Some("rad"), false, "Total turning of the scope inside the body minus that of the centreline up to the tip (a deformable colon's rest centreline)"),
     field("writhe", None, false, "Writhe of the scope inside the body (Gauss double integral; about +-1 for a loop crossing itself)"),
-    field("loop_state", None, true, "Loop state: 0 none, 1 N-loop (excess length and extra turning), 2 alpha-loop (|writhe| >= metrics.alpha_writhe)"),
+    field("loop_state", None, true, "Loop state: 0 none, 1 N-loop (excess length >= metrics.loop_excess), 2 alpha-loop (|writhe| >= metrics.alpha_writhe)"),
     field("loop_count", None, true, "Loop episodes begun so far"),
     field("loop_time_fraction", None, false, "Fraction of the elapsed time spent in a loop"),
     field("paradoxical_count", None, true, "Paradoxical tip motion events so far (the shaft advanced metrics.paradox_advance while the tip went back metrics.paradox_retreat)"),
@@ -670,7 +672,7 @@ impl Metrics {
         out.writhe = writhe(&o.nodes, &self.xi, entry);
         self.max_excess = self.max_excess.max(out.loop_excess);
         let before = out.loop_state;
-        out.loop_state = classify(&sp, before, out.loop_excess, out.extra_turning, out.writhe);
+        out.loop_state = classify(&sp, before, out.loop_excess, out.writhe);
         if before == LoopState::None && out.loop_state != LoopState::None {
             out.loop_count += 1;
             if self.loops.len() < MAX_RECORDED {
@@ -971,13 +973,12 @@ fn pair_solid_angle(p1: &V3, p2: &V3, p3: &V3, p4: &V3) -> f64 {
 
 /// Next loop state from the excess length, the extra turning [rad] and the writhe, with
 /// hysteresis: a state is kept until its quantities fall below the release fraction.
-fn classify(sp: &MetricsSpec, now: LoopState, excess: f64, turning: f64, wr: f64) -> LoopState {
+fn classify(sp: &MetricsSpec, now: LoopState, excess: f64, wr: f64) -> LoopState {
     let rel = sp.loop_release;
-    let turn = sp.loop_turning.to_radians();
     let alpha_on = wr.abs() >= sp.alpha_writhe;
     let alpha_hold = wr.abs() >= rel * sp.alpha_writhe;
-    let n_on = excess >= sp.loop_excess && turning >= turn;
-    let n_hold = excess >= rel * sp.loop_excess && turning >= rel * turn;
+    let n_on = excess >= sp.loop_excess;
+    let n_hold = excess >= rel * sp.loop_excess;
     match now {
         _ if alpha_on => LoopState::Alpha,
         LoopState::Alpha if alpha_hold => LoopState::Alpha,
@@ -1199,6 +1200,57 @@ mod tests {
         assert_eq!((s.loops[0].start, s.loops[0].end), (0.1, 0.2));
         assert!((s.loops[0].max_excess - (depth - 0.4)).abs() < 1e-3);
         assert!((s.last.loop_time_fraction - 0.5).abs() < 1e-12);
+    }
+
+    /// The same N shape in a tortuous lumen: a zigzag centreline (±2 mm every 1 cm) turns
+    /// ~0.76 rad per centimetre, far more than the scope, so the extra turning is large and
+    /// negative; the excess length alone (the zigzag's arc factor cancels in the start
+    /// offset, to its 8 mm change over the 10 cm advance) makes it an N-loop.
+    #[test]
+    fn an_n_loop_in_a_tortuous_lumen_is_told_by_its_excess_length_not_its_turning() {
+        let points: Vec<[f64; 3]> = (0..=100)
+            .map(|k| {
+                [
+                    0.01 * k as f64,
+                    if k % 2 == 0 { 0.002 } else { -0.002 },
+                    0.0,
+                ]
+            })
+            .collect();
+        let spec = ColonSpec {
+            centreline: CentrelineSpec::Polyline { points },
+            radius: RadiusSpec::Constant { value: 0.02 },
+            cap: true,
+            guide_clearance: 5e-4,
+            funnel_length: 0.02,
+            sample_spacing: 1e-3,
+            body: None,
+            segments: Vec::new(),
+        };
+        let tube = Tube::new(&spec, 0.006, 2.0);
+        let (nodes, depth) = n_shape(0.1, 0.05, 0.3, 0.4, 0.3, 0.01);
+        let rest = chords(&nodes);
+        let total: f64 = rest.iter().sum();
+        let straight: Vec<V3> = (0..nodes.len())
+            .map(|i| V3::new(0.3 - total + rest[..i].iter().sum::<f64>(), 0.0, 0.0))
+            .collect();
+        let mut m = Metrics::new(
+            &MetricsSpec::default(),
+            &rest,
+            &tube,
+            &outputs(0.0, &straight, 0.3, 0.0),
+        );
+        m.update(&tube, None, &outputs(0.1, &nodes, depth, 5.0));
+        let o = m.outputs();
+        let factor = (1.0f64 + 0.4f64.powi(2)).sqrt();
+        let expect = depth - 0.3 - (factor * 0.1);
+        assert!(
+            (o.loop_excess - expect).abs() < 2e-3,
+            "{} vs {expect}",
+            o.loop_excess
+        );
+        assert!(o.extra_turning < -10.0, "{}", o.extra_turning);
+        assert_eq!(o.loop_state, LoopState::N);
     }
 
     /// A prolate cycloid x = t − b sin t, y = −b cos t (b = 2: one loop about t = 0 for

@@ -1,12 +1,17 @@
 //! The adult colon's mobile sigmoid under a straight push, then a withdrawal with torque
-//! (issue: "a straight push through the mobile sigmoid forms a loop ... withdrawing with torque
+//! (issue: "a straight push through the mobile sigmoid forms a loop: the detector flags it,
+//! the advance ratio falls below 0.5, handle force climbs; withdrawing with torque
 //! straightens it and restores the ratio above 0.8").
 //!
 //! The adult case (`fmu/physics/scenarios/adult_colonoscopy.toml`) driven by a table: a steady
-//! 4 cm/s push to 0.53 m (the tip through the sigmoid's apex), a 15 cm withdrawal with 0.8 rad
-//! of clockwise roll, and a push again. The advance ratio is the tip's advance along the
-//! colon's material centreline over the shaft's, over 2 cm of shaft travel.
+//! 4 cm/s push to 0.78 m (the tip through the sigmoid to its junction with the fixed
+//! descending colon, 0.63 m of material arc, where the N-loop of the clinical texts forms),
+//! a 15 cm withdrawal with 0.8 rad of clockwise roll, and a push again. Every quantity is the
+//! live trainee metric of the step (`StepOutputs::metrics`): the tip's material arc length,
+//! the loop detector's state and excess length; the advance ratio is recomputed here over
+//! chosen stretches of the run from the tip arc and the depth.
 
+use ves_physics::metrics::LoopState;
 use ves_physics::schedule::Schedule;
 use ves_physics::{Runner, Scenario};
 
@@ -15,39 +20,38 @@ struct Sample {
     depth: f64,
     s_tip: f64,
     push: f64,
-    stretch: f64,
+    excess: f64,
+    state: LoopState,
 }
+
+const PUSH_END: f64 = 17.0;
+const WITHDRAWN: f64 = 20.0;
+const END: f64 = 27.5;
 
 fn run() -> Vec<Sample> {
     let mut sc = Scenario::case("adult").unwrap();
     sc.drive.expert = None;
     sc.drive.insertion = Schedule::Table {
-        t: vec![0.0, 12.0, 15.0, 19.0],
-        value: vec![0.05, 0.53, 0.38, 0.54],
+        t: vec![0.0, PUSH_END, WITHDRAWN, END],
+        value: vec![0.05, 0.73, 0.60, 0.90],
     };
     sc.drive.roll = Schedule::Table {
-        t: vec![0.0, 12.0, 15.0],
+        t: vec![0.0, PUSH_END, WITHDRAWN],
         value: vec![0.0, 0.0, 0.8],
     };
-    sc.duration = 19.0;
+    sc.duration = END;
     sc.validate().unwrap();
     let mut runner = Runner::new(&sc).unwrap();
-    let mut hint = None;
     let mut out = Vec::new();
     while !runner.done() {
-        let o = runner.step().unwrap().clone();
-        let tube = runner.sim.tube();
-        let p = match hint {
-            Some(k) => tube.project_from(&o.tip_position, k),
-            None => tube.project_global(&o.tip_position),
-        };
-        hint = Some(p.segment);
+        let o = runner.step().unwrap();
         out.push(Sample {
             t: o.time,
             depth: o.insertion_depth,
-            s_tip: p.s,
+            s_tip: o.metrics.tip_arc,
             push: o.handle_force,
-            stretch: o.max_tether_stretch,
+            excess: o.metrics.loop_excess,
+            state: o.metrics.loop_state,
         });
     }
     out
@@ -74,43 +78,61 @@ fn at(s: &[Sample], t: f64) -> &Sample {
 }
 
 #[test]
-fn sigmoid_push_loses_the_one_to_one_response_and_withdrawal_with_torque_restores_it() {
+fn sigmoid_push_forms_an_n_loop_and_withdrawal_with_torque_straightens_it() {
     let s = run();
-    // Through the rectum: 1:1 (every 2 cm window within 0.7..1.3).
+    // Through the rectum: 1:1 (every 2 cm window within 0.7..1.3), no loop.
     let rectum = ratios(&s, 0.0, 3.0);
     assert!(
         rectum.iter().all(|r| (0.7..=1.3).contains(r)),
         "rectum ratios {rectum:?}"
     );
-    // The push through the sigmoid's apex: the tip stalls (a window below 0.5) while the push
-    // climbs by more than 3 N and the mesentery stretches by more than 2 cm.
-    let apex = ratios(&s, 7.0, 10.5);
-    let lowest = apex.iter().copied().fold(f64::INFINITY, f64::min);
-    assert!(lowest < 0.5, "sigmoid ratios {apex:?}");
-    let (a, b) = (at(&s, 7.0), at(&s, 10.0));
-    assert!(b.push > a.push + 3.0, "push {} N -> {} N", a.push, b.push);
-    assert!(
-        b.stretch > at(&s, 4.0).stretch + 0.02,
-        "stretch {}",
-        b.stretch
-    );
-    // The withdrawal with clockwise roll lets the sigmoid back (the stretch falls by > 5 mm).
-    assert!(
-        at(&s, 15.0).stretch < at(&s, 12.0).stretch - 0.005,
-        "stretch {} -> {}",
-        at(&s, 12.0).stretch,
-        at(&s, 15.0).stretch
-    );
-    // Then a push again: after the first 2 cm of shaft travel (the slack the withdrawal left,
-    // where the tip waits), the tip follows the shaft better than 0.8:1 over the remaining
-    // 14 cm of the push (through the same apex that stalled it before).
-    let (c, d) = (at(&s, 15.5), at(&s, 19.0));
-    let again = (d.s_tip - c.s_tip) / (d.depth - c.depth);
-    let (e, f) = (at(&s, 7.0), at(&s, 10.5));
-    let first = (f.s_tip - e.s_tip) / (f.depth - e.depth);
+    assert!(s
+        .iter()
+        .filter(|x| x.t <= 3.0)
+        .all(|x| x.state == LoopState::None));
+    // The push through the sigmoid to the descending junction: the detector flags an
+    // N-loop, a 2 cm window falls below 0.5 and the push climbs by more than 3 N.
+    let flagged = s
+        .iter()
+        .find(|x| x.t <= PUSH_END && x.state == LoopState::N)
+        .map(|x| x.t);
+    let push = ratios(&s, 7.0, PUSH_END);
+    let lowest = push.iter().copied().fold(f64::INFINITY, f64::min);
+    let (a, b) = (at(&s, 5.0), at(&s, PUSH_END));
     eprintln!(
-        "rectum {rectum:?}\nsigmoid {apex:?}\npush {:.2} -> {:.2} N\nfirst push through the apex {first:.3}, after the withdrawal {again:.3}",
-        a.push, b.push
+        "rectum {rectum:?}\nsigmoid {push:?}\nN-loop flagged at {flagged:?} s, excess {:.4} m at the end of the push; push {:.2} -> {:.2} N",
+        b.excess, a.push, b.push
     );
+    assert!(flagged.is_some(), "no loop flagged during the push");
+    assert!(lowest < 0.5, "sigmoid ratios {push:?}");
+    assert!(b.push > a.push + 3.0, "push {} N -> {} N", a.push, b.push);
+    // The withdrawal with clockwise roll straightens it: the loop is released before the
+    // withdrawal ends and the excess falls below the detector's release level.
+    let released = s
+        .iter()
+        .find(|x| x.t > PUSH_END && x.state == LoopState::None)
+        .map(|x| x.t);
+    eprintln!(
+        "released at {released:?} s, excess {:.4} m at the end of the withdrawal",
+        at(&s, WITHDRAWN).excess
+    );
+    assert!(released.is_some_and(|t| t <= WITHDRAWN), "{released:?}");
+    // Then a push again, 32 cm at 4 cm/s: once the tip is back where the first push left it
+    // (the slack the withdrawal left is taken up), it follows the shaft better than 0.8:1 over
+    // the rest of the push, through the junction that stalled it before.
+    let back = s
+        .iter()
+        .find(|x| x.t > WITHDRAWN && x.s_tip >= at(&s, PUSH_END).s_tip)
+        .expect("the tip never came back");
+    let d = at(&s, END);
+    let again = (d.s_tip - back.s_tip) / (d.depth - back.depth);
+    eprintln!(
+        "back at t = {:.2} s (depth {:.3} m); re-advance ratio {again:.3} over {:.3} m; windows {:?}",
+        back.t,
+        back.depth,
+        d.depth - back.depth,
+        ratios(&s, back.t, END)
+    );
+    assert!(d.depth - back.depth > 0.1, "{}", back.depth);
     assert!(again > 0.8, "re-advance ratio {again}");
 }

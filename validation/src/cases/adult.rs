@@ -2,7 +2,7 @@
 //! (`fmu/physics/scenarios/adult_colonoscopy.toml`) with the scripted expert and with the
 //! novice's steady push, against the handle forces measured in real colonoscopies (Appleyard et
 //! al. 2000: peak push 43 N; pushes above 9.8 N only ~5 % of the time). Reports force,
-//! advance ratio, loop length and mesentery stretch over time and both scope shapes.
+//! advance ratio, loop excess and the detector's loop state, and mesentery stretch over time and both scope shapes.
 
 use anyhow::Result;
 use plotters::prelude::*;
@@ -13,90 +13,29 @@ use crate::plot::{draw_panel, init_fonts, perr, Panel, Series, PALETTE};
 use crate::scene::{
     bounds, draw_scene, force_scale, Projection, SceneStyle, CAPTION, LABEL_BOTTOM, LABEL_LEFT,
 };
-use crate::trace::{run_scenario, Frame, Trace, TubeGeometry};
+use crate::trace::{run_scenario, Trace};
 
 /// Peak push measured at the handle in real colonoscopies [N] (Appleyard et al. 2000).
 pub const PEAK_PUSH_LITERATURE: f64 = 43.0;
 /// The push that colonoscopists exceed only ~5 % of the time [N] (Appleyard et al. 2000).
 pub const PUSH_THRESHOLD: f64 = 9.8;
-/// Shaft travel over which the advance ratio is taken [m].
-pub const RATIO_WINDOW: f64 = 0.02;
-
-/// Largest tip travel along the colon between two frames of a trace [m].
-const TRACK: f64 = 0.1;
-
-/// A run of one of the two drivers, with what the report reads from it.
+/// A run of one of the two drivers; every derived quantity is the run's own live trainee
+/// metrics, carried by each frame (`Frame::metrics`).
 pub struct Driven {
     pub trace: Trace,
-    /// Tip arc length along the colon's material centreline at every frame [m].
-    pub s_tip: Vec<f64>,
-    /// Tip advance over shaft advance over the last [`RATIO_WINDOW`] of shaft travel (NaN
-    /// until the shaft has moved that far).
-    pub ratio: Vec<f64>,
-    /// Time at which the tip first came within 3 cm of the end of the colon [s].
+    /// Time at which the tip first came within the cecum tolerance of the end of the colon [s].
     pub cecum_at: Option<f64>,
 }
 
-/// Arc length of the point of `tube` (moved to the frame's colon nodes) nearest to the tip,
-/// among the points within [`TRACK`] of the previous frame's `prev` (the tip moves along the
-/// colon, it does not jump to a neighbouring loop of it).
-fn material_arc(tube: &TubeGeometry, f: &Frame, prev: Option<f64>) -> f64 {
-    let moved = tube.moved(&f.colon_nodes);
-    let t = moved.as_ref().unwrap_or(tube);
-    let mut best = (f64::INFINITY, 0.0);
-    for k in 0..t.points.len() - 1 {
-        if let Some(p) = prev {
-            if t.s[k + 1] < p - TRACK || t.s[k] > p + TRACK {
-                continue;
-            }
-        }
-        let (a, b) = (t.points[k], t.points[k + 1]);
-        let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-        let w = [f.tip[0] - a[0], f.tip[1] - a[1], f.tip[2] - a[2]];
-        let dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-        let u = ((w[0] * d[0] + w[1] * d[1] + w[2] * d[2]) / dd).clamp(0.0, 1.0);
-        let e = [w[0] - u * d[0], w[1] - u * d[1], w[2] - u * d[2]];
-        let dist = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
-        if dist < best.0 {
-            best = (dist, t.s[k] + u * (t.s[k + 1] - t.s[k]));
-        }
-    }
-    best.1
-}
-
-/// Runs `scenario` and derives the tip arc, the advance ratio and the time to the cecum.
+/// Runs `scenario` (frames every 0.1 s).
 pub fn drive(scenario: &Scenario) -> Result<Driven> {
     let trace = run_scenario(scenario, 0.1)?;
-    let mut s_tip: Vec<f64> = Vec::with_capacity(trace.frames.len());
-    for f in &trace.frames {
-        let prev = s_tip.last().copied();
-        s_tip.push(material_arc(&trace.tube, f, prev));
-    }
-    let mut ratio = vec![f64::NAN; s_tip.len()];
-    let mut j = 0;
-    for k in 0..s_tip.len() {
-        // The latest earlier frame with at least RATIO_WINDOW of shaft travel since.
-        let travel = |j: usize| (trace.frames[k].depth - trace.frames[j].depth).abs();
-        while j + 1 < k && travel(j + 1) >= RATIO_WINDOW {
-            j += 1;
-        }
-        if k > j && travel(j) >= RATIO_WINDOW {
-            ratio[k] = (s_tip[k] - s_tip[j]) / (trace.frames[k].depth - trace.frames[j].depth);
-        }
-    }
-    let end = trace.tube.s.last().copied().unwrap_or(0.0);
     let cecum_at = trace
         .frames
-        .iter()
-        .zip(&s_tip)
-        .find(|(_, &s)| s >= end - 0.03)
-        .map(|(f, _)| f.t);
-    Ok(Driven {
-        trace,
-        s_tip,
-        ratio,
-        cecum_at,
-    })
+        .last()
+        .map(|f| f.metrics.time_to_cecum)
+        .filter(|&t| t >= 0.0);
+    Ok(Driven { trace, cecum_at })
 }
 
 impl Driven {
@@ -122,11 +61,37 @@ impl Driven {
             / n
     }
 
-    /// Scope length inside beyond the arc length reached [m].
+    /// Excess length of the loop detector at frame `k` [m].
     #[must_use]
     pub fn loop_length(&self, k: usize) -> f64 {
-        self.trace.frames[k].depth - self.s_tip[k]
+        self.trace.frames[k].metrics.loop_excess
     }
+
+    /// Advance ratio at frame `k` (NaN while the shaft is not advancing).
+    #[must_use]
+    pub fn ratio(&self, k: usize) -> f64 {
+        let m = &self.trace.frames[k].metrics;
+        if m.advancing {
+            m.advance_ratio
+        } else {
+            f64::NAN
+        }
+    }
+
+    /// Fraction of the run's time in a loop (the detector's).
+    #[must_use]
+    pub fn loop_fraction(&self) -> f64 {
+        self.trace
+            .frames
+            .last()
+            .map_or(0.0, |f| f.metrics.loop_time_fraction)
+    }
+}
+
+/// The detector's loop state at frame `k` drawn as a step line below zero [cm]: `base` without
+/// a loop, one lower in an N-loop, two lower in an alpha loop.
+fn loop_bar(d: &Driven, k: usize, base: f64) -> f64 {
+    base - f64::from(d.trace.frames[k].metrics.loop_state.code())
 }
 
 /// The case.
@@ -185,13 +150,20 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutput> {
             "",
             0.0,
         ));
-        let worst_loop = (0..d.s_tip.len())
+        let worst_loop = (0..d.trace.frames.len())
             .map(|k| d.loop_length(k))
             .fold(f64::NEG_INFINITY, f64::max);
         m.push(Metric::info(
-            format!("{who}: largest scope length inside beyond the arc reached"),
+            format!("{who}: largest excess length (scope inside beyond the arc reached)"),
             worst_loop,
             "m",
+        ));
+        m.push(Metric::info(
+            format!(
+                "{who}: fraction of time in a loop (detector: excess >= 5 cm or |writhe| >= 0.5)"
+            ),
+            d.loop_fraction(),
+            "",
         ));
         m.push(Metric::info(
             format!("{who}: largest mesentery stretch"),
@@ -206,15 +178,15 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutput> {
     out.notes.push(format!(
         "Expert: {} steps in {:.1} s wall time; novice: {} steps in {:.1} s. The advance ratio is \
          the tip's advance along the colon's material centreline over the shaft's over the last \
-         {} cm of shaft travel.",
+         {} cm of shaft travel (the live trainee metric).",
         expert.trace.steps,
         expert.trace.wall_seconds,
         novice.trace.steps,
         novice.trace.wall_seconds,
-        100.0 * RATIO_WINDOW
+        100.0 * Scenario::case("adult")?.metrics.advance_window
     ));
 
-    // Figure 1: force, advance ratio, loop length and mesentery stretch over time.
+    // Figure 1: force, advance ratio, loop excess and the detector's loop state, and mesentery stretch over time.
     let file = "adult_colonoscopy.png";
     let path = ctx.path(file);
     let root = BitMapBackend::new(&path, (1500u32, 1000u32)).into_drawing_area();
@@ -258,19 +230,19 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutput> {
         )
         .with(Series::line(
             "expert",
-            series(&expert, &|k| expert.ratio[k].clamp(-1.0, 2.0)),
+            series(&expert, &|k| expert.ratio(k).clamp(-1.0, 2.0)),
             PALETTE[0],
         ))
         .with(Series::line(
             "novice",
-            series(&novice, &|k| novice.ratio[k].clamp(-1.0, 2.0)),
+            series(&novice, &|k| novice.ratio(k).clamp(-1.0, 2.0)),
             PALETTE[1],
         )),
     )?;
     draw_panel(
         &areas[2],
         &Panel::new(
-            "Loop: scope inside beyond the arc length reached",
+            "Loop: excess length; below 0: the detector's state (step down = N, two = alpha)",
             "time [s]",
             "length [cm]",
         )
@@ -283,6 +255,24 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutput> {
             "novice",
             series(&novice, &|k| 100.0 * novice.loop_length(k)),
             PALETTE[1],
+        ))
+        .with(Series::line(
+            "expert loop state",
+            series(&expert, &|k| loop_bar(&expert, k, -1.0)),
+            PALETTE[0],
+        ))
+        .with(Series::line(
+            "novice loop state",
+            series(&novice, &|k| loop_bar(&novice, k, -4.0)),
+            PALETTE[1],
+        ))
+        .with(Series::dashed(
+            "N-loop threshold (5 cm)",
+            flat(
+                &novice,
+                100.0 * Scenario::case("adult")?.metrics.loop_excess,
+            ),
+            PALETTE[3],
         )),
     )?;
     draw_panel(
