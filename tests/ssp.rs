@@ -3,7 +3,7 @@
 //! FMU and the variable. (The archive itself is run by fmpy in `tests/python/test_ssp.py`.)
 
 use ves_device_bridge::ssp::{
-    system_structure_xml, Causality, Descriptions, ModelDescription, ScalarType, CONNECTIONS,
+    connections, system_structure_xml, Causality, Descriptions, ModelDescription, ScalarType,
     RECORDED_OUTPUTS,
 };
 
@@ -25,7 +25,7 @@ fn descriptions() -> Descriptions {
 #[test]
 fn ssd_wires_every_connection_of_the_table() {
     let xml = system_structure_xml(&descriptions()).expect("system structure");
-    for (se, sv, ee, ev) in CONNECTIONS {
+    for (se, sv, ee, ev) in connections() {
         let c = format!(
             r#"<ssd:Connection startElement="{se}" startConnector="{sv}" endElement="{ee}" endConnector="{ev}"/>"#
         );

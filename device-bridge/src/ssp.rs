@@ -11,7 +11,8 @@
 //! ```
 //!
 //! (Impedance mode needs a motion-driven endoscope, i.e. a different system: it is not wired
-//! here.) The connection table is [`CONNECTIONS`]; extra, unconnected output connectors ([`RECORDED_OUTPUTS`]) make fmpy
+//! here.) The connection table is the controller slot, [`CONTROLLER_SLOT`] (see
+//! [`connections`]); extra, unconnected output connectors ([`RECORDED_OUTPUTS`]) make fmpy
 //! record the rig's true scope state and the controller's status. Every connector name is looked
 //! up in the FMU's `modelDescription.xml`: a missing variable, a wrong causality or mismatched
 //! types are errors naming the component, the FMU and the variable.
@@ -53,44 +54,245 @@ pub const SSP_FILE_NAME: &str = "VesRigSystem.ssp";
 /// One connection: (start element, start variable, end element, end variable).
 pub type Connection = (&'static str, &'static str, &'static str, &'static str);
 
-/// The model-mode loop (see the module docs).
-pub const CONNECTIONS: &[Connection] = &[
-    (
-        "Rig",
+/// Direction of a controller-slot variable, seen from the controller.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SlotKind {
+    /// The controller reads it (FMI causality `input`).
+    Input,
+    /// The controller writes it (FMI causality `output`).
+    Output,
+}
+
+impl SlotKind {
+    /// The FMI causality a controller FMU must declare for it.
+    pub fn causality(self) -> Causality {
+        match self {
+            SlotKind::Input => Causality::Input,
+            SlotKind::Output => Causality::Output,
+        }
+    }
+}
+
+/// One variable of the controller slot: what a controller FMU in the `Controller` component
+/// must provide or accept, and what it is wired to.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SlotVariable {
+    /// Variable name in the controller FMU.
+    pub name: &'static str,
+    /// Input or output of the controller.
+    pub kind: SlotKind,
+    /// Base type.
+    pub ty: ConnectorType,
+    /// Unit (`""`: counts or dimensionless).
+    pub unit: &'static str,
+    /// The other side, (element, variable): an input's one source; an output's destinations
+    /// (none: only recorded).
+    pub peers: &'static [(&'static str, &'static str)],
+    /// Required in every controller FMU (`false`: recorded when present, e.g. a fault code).
+    pub required: bool,
+    /// What it means.
+    pub meaning: &'static str,
+}
+
+const fn slot_in(
+    name: &'static str,
+    ty: ConnectorType,
+    unit: &'static str,
+    peer: &'static [(&'static str, &'static str)],
+    meaning: &'static str,
+) -> SlotVariable {
+    SlotVariable {
+        name,
+        kind: SlotKind::Input,
+        ty,
+        unit,
+        peers: peer,
+        required: true,
+        meaning,
+    }
+}
+
+const fn slot_out(
+    name: &'static str,
+    ty: ConnectorType,
+    unit: &'static str,
+    peers: &'static [(&'static str, &'static str)],
+    required: bool,
+    meaning: &'static str,
+) -> SlotVariable {
+    SlotVariable {
+        name,
+        kind: SlotKind::Output,
+        ty,
+        unit,
+        peers,
+        required,
+        meaning,
+    }
+}
+
+use ConnectorType::{Boolean as B, Integer as I, Real as R};
+
+/// The controller slot: every variable of the `Controller` component, its wiring and meaning.
+/// It drives the connections of the SSD ([`connections`]), the checks of a controller FMU and
+/// the slot's documentation. Every connection of the system goes through the controller.
+pub const CONTROLLER_SLOT: &[SlotVariable] = &[
+    slot_in(
         "encoder_counts[1]",
-        "Controller",
-        "encoder_counts[1]",
+        I,
+        "",
+        &[("Rig", "encoder_counts[1]")],
+        "insertion encoder counts (raw, not zeroed)",
     ),
-    (
-        "Rig",
+    slot_in(
         "encoder_counts[2]",
-        "Controller",
-        "encoder_counts[2]",
+        I,
+        "",
+        &[("Rig", "encoder_counts[2]")],
+        "roll encoder counts (raw, not zeroed)",
     ),
-    ("Rig", "force_raw[1]", "Controller", "force_raw[1]"),
-    ("Rig", "force_raw[2]", "Controller", "force_raw[2]"),
-    ("Rig", "force_raw[3]", "Controller", "force_raw[3]"),
-    ("Rig", "force_raw[4]", "Controller", "force_raw[4]"),
-    ("Rig", "force_raw[5]", "Controller", "force_raw[5]"),
-    ("Rig", "force_raw[6]", "Controller", "force_raw[6]"),
-    ("Controller", "motor_voltage[1]", "Rig", "motor_voltage[1]"),
-    ("Controller", "motor_voltage[2]", "Rig", "motor_voltage[2]"),
+    slot_in(
+        "force_raw[1]",
+        I,
+        "",
+        &[("Rig", "force_raw[1]")],
+        "force-sensor channel Fx (raw counts, offset and noise included)",
+    ),
+    slot_in(
+        "force_raw[2]",
+        I,
+        "",
+        &[("Rig", "force_raw[2]")],
+        "force-sensor channel Fy",
+    ),
+    slot_in(
+        "force_raw[3]",
+        I,
+        "",
+        &[("Rig", "force_raw[3]")],
+        "force-sensor channel Fz",
+    ),
+    slot_in(
+        "force_raw[4]",
+        I,
+        "",
+        &[("Rig", "force_raw[4]")],
+        "force-sensor channel Mx",
+    ),
+    slot_in(
+        "force_raw[5]",
+        I,
+        "",
+        &[("Rig", "force_raw[5]")],
+        "force-sensor channel My",
+    ),
+    slot_in(
+        "force_raw[6]",
+        I,
+        "",
+        &[("Rig", "force_raw[6]")],
+        "force-sensor channel Mz",
+    ),
+    slot_out(
+        "motor_voltage[1]",
+        R,
+        "V",
+        &[("Rig", "motor_voltage[1]")],
+        true,
+        "linear (insertion) motor voltage",
+    ),
+    slot_out(
+        "motor_voltage[2]",
+        R,
+        "V",
+        &[("Rig", "motor_voltage[2]")],
+        true,
+        "rotary (roll) motor voltage",
+    ),
     // The motor drivers follow the controller's enable (open circuit while disabled, as the
     // virtual rig and the firmware; false before the first step, as fmpy's zero connectors).
-    ("Controller", "enabled", "Rig", "motor_enable[1]"),
-    ("Controller", "enabled", "Rig", "motor_enable[2]"),
-    ("Controller", "thrust_force", "Endoscope", "thrust_force"),
-    ("Controller", "twist_torque", "Endoscope", "twist_torque"),
-    (
-        "Endoscope",
-        "insertion_depth_actual",
-        "Controller",
-        "model_depth",
+    slot_out(
+        "enabled",
+        B,
+        "",
+        &[("Rig", "motor_enable[1]"), ("Rig", "motor_enable[2]")],
+        true,
+        "motor drivers enabled (false: open circuit)",
     ),
-    ("Endoscope", "roll_angle_actual", "Controller", "model_roll"),
+    slot_out(
+        "thrust_force",
+        R,
+        "N",
+        &[("Endoscope", "thrust_force")],
+        true,
+        "measured hand push on the scope, to the force-driven endoscope",
+    ),
+    slot_out(
+        "twist_torque",
+        R,
+        "N.m",
+        &[("Endoscope", "twist_torque")],
+        true,
+        "measured hand twist, to the force-driven endoscope",
+    ),
+    slot_in(
+        "model_depth",
+        R,
+        "m",
+        &[("Endoscope", "insertion_depth_actual")],
+        "the endoscope's insertion depth (the position to render)",
+    ),
+    slot_in(
+        "model_roll",
+        R,
+        "rad",
+        &[("Endoscope", "roll_angle_actual")],
+        "the endoscope's roll angle",
+    ),
+    slot_out(
+        "insertion_depth",
+        R,
+        "m",
+        &[],
+        false,
+        "measured insertion depth (recorded when present)",
+    ),
+    slot_out(
+        "roll_angle",
+        R,
+        "rad",
+        &[],
+        false,
+        "measured roll (recorded when present)",
+    ),
+    slot_out(
+        "fault",
+        I,
+        "",
+        &[],
+        false,
+        "latched fault code, 0 = none (recorded when present; the watchdog events of the \
+         controller comparison)",
+    ),
 ];
 
-/// Output connectors declared without a connection, so that masters record them.
+/// The connections of the system, from [`CONTROLLER_SLOT`] (in its order; an output with
+/// several destinations gives one connection each).
+pub fn connections() -> Vec<Connection> {
+    let mut c = Vec::new();
+    for v in CONTROLLER_SLOT {
+        for &(el, var) in v.peers {
+            c.push(match v.kind {
+                SlotKind::Input => (el, var, "Controller", v.name),
+                SlotKind::Output => ("Controller", v.name, el, var),
+            });
+        }
+    }
+    c
+}
+
+/// Output connectors of the plant components declared without a connection, so that masters
+/// record them (the controller's are the peerless outputs of [`CONTROLLER_SLOT`]).
 pub const RECORDED_OUTPUTS: &[(&str, &str)] = &[
     ("Endoscope", "handle_force"),
     ("Endoscope", "handle_torque"),
@@ -102,9 +304,6 @@ pub const RECORDED_OUTPUTS: &[(&str, &str)] = &[
     ("Rig", "hand_applied_force"),
     ("Rig", "hand_applied_torque"),
     ("Rig", "slipping_rollers"),
-    ("Controller", "insertion_depth"),
-    ("Controller", "roll_angle"),
-    ("Controller", "fault"),
 ];
 
 /// A parameter value of a binding.
@@ -165,20 +364,24 @@ pub struct SspReport {
 
 /// Base type of a connector.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Ty {
+pub enum ConnectorType {
+    /// `Real`.
     Real,
+    /// `Integer`.
     Integer,
+    /// `Boolean`.
     Boolean,
+    /// `String`.
     String,
 }
 
-impl Ty {
+impl ConnectorType {
     fn tag(self) -> &'static str {
         match self {
-            Ty::Real => "ssc:Real",
-            Ty::Integer => "ssc:Integer",
-            Ty::Boolean => "ssc:Boolean",
-            Ty::String => "ssc:String",
+            ConnectorType::Real => "ssc:Real",
+            ConnectorType::Integer => "ssc:Integer",
+            ConnectorType::Boolean => "ssc:Boolean",
+            ConnectorType::String => "ssc:String",
         }
     }
 }
@@ -216,7 +419,7 @@ fn lookup(
     var: &str,
     want: Causality,
     role: &str,
-) -> Result<Ty, SspError> {
+) -> Result<ConnectorType, SspError> {
     let md = mds.get(element).ok_or_else(|| {
         SspError::Variable(format!("no model description for component `{element}`"))
     })?;
@@ -238,10 +441,10 @@ fn lookup(
         )));
     }
     Ok(match v.ty {
-        ScalarType::Real(_) => Ty::Real,
-        ScalarType::Integer(_) => Ty::Integer,
-        ScalarType::Boolean(_) => Ty::Boolean,
-        ScalarType::String(_) => Ty::String,
+        ScalarType::Real(_) => ConnectorType::Real,
+        ScalarType::Integer(_) => ConnectorType::Integer,
+        ScalarType::Boolean(_) => ConnectorType::Boolean,
+        ScalarType::String(_) => ConnectorType::String,
     })
 }
 
@@ -290,14 +493,15 @@ fn end(w: &mut Xw, name: &str) -> Result<(), SspError> {
 /// The `SystemStructure.ssd` document for the given model descriptions (checked against them).
 pub fn system_structure_xml(mds: &Descriptions) -> Result<String, SspError> {
     // Connectors per element, in first-use order: (name, kind, type).
-    let mut connectors: BTreeMap<&str, Vec<(&str, &str, Ty)>> = BTreeMap::new();
-    let mut add = |el: &'static str, var: &'static str, kind: &'static str, ty: Ty| {
+    let mut connectors: BTreeMap<&str, Vec<(&str, &str, ConnectorType)>> = BTreeMap::new();
+    let mut add = |el: &'static str, var: &'static str, kind: &'static str, ty: ConnectorType| {
         let list = connectors.entry(el).or_default();
         if !list.iter().any(|c| c.0 == var) {
             list.push((var, kind, ty));
         }
     };
-    for &(se, sv, ee, ev) in CONNECTIONS {
+    let conns = connections();
+    for &(se, sv, ee, ev) in &conns {
         let ts = lookup(mds, se, sv, Causality::Output, "connection start")?;
         let te = lookup(mds, ee, ev, Causality::Input, "connection end")?;
         if ts != te {
@@ -308,7 +512,11 @@ pub fn system_structure_xml(mds: &Descriptions) -> Result<String, SspError> {
         add(se, sv, "output", ts);
         add(ee, ev, "input", te);
     }
-    for &(el, var) in RECORDED_OUTPUTS {
+    let slot_recorded = CONTROLLER_SLOT
+        .iter()
+        .filter(|v| v.kind == SlotKind::Output && v.peers.is_empty())
+        .map(|v| ("Controller", v.name));
+    for (el, var) in RECORDED_OUTPUTS.iter().copied().chain(slot_recorded) {
         let t = lookup(mds, el, var, Causality::Output, "recorded output")?;
         add(el, var, "output", t);
     }
@@ -316,9 +524,9 @@ pub fn system_structure_xml(mds: &Descriptions) -> Result<String, SspError> {
         let t = lookup(mds, el, var, Causality::Parameter, "parameter binding")?;
         let ok = matches!(
             (t, val),
-            (Ty::Integer, ParamValue::Integer(_))
-                | (Ty::Real, ParamValue::Real(_))
-                | (Ty::Boolean, ParamValue::Boolean(_))
+            (ConnectorType::Integer, ParamValue::Integer(_))
+                | (ConnectorType::Real, ParamValue::Real(_))
+                | (ConnectorType::Boolean, ParamValue::Boolean(_))
         );
         if !ok {
             return Err(SspError::Variable(format!(
@@ -416,7 +624,7 @@ pub fn system_structure_xml(mds: &Descriptions) -> Result<String, SspError> {
     }
     end(&mut w, "ssd:Elements")?;
     start(&mut w, "ssd:Connections", &[])?;
-    for (se, sv, ee, ev) in CONNECTIONS {
+    for (se, sv, ee, ev) in &conns {
         empty(
             &mut w,
             "ssd:Connection",
@@ -468,6 +676,6 @@ pub fn build_ssp(fmu_dir: &Path, out: &Path) -> Result<SspReport, SspError> {
         path: out.to_owned(),
         bytes,
         entries: entries.into_iter().map(|e| e.0).collect(),
-        connections: CONNECTIONS.len(),
+        connections: connections().len(),
     })
 }
