@@ -2,7 +2,9 @@
 //! `VesRig.fmu` and `VesController.fmu` (see `ves_endoscope_fmu::package`,
 //! `ves_rig_fmu::package`, `ves_controller_fmu::package`; all write through
 //! `ves_fmi_export::package`); with all three, also the `VesRigSystem.ssp` wiring them
-//! (`ves_device_bridge::ssp`).
+//! (`ves_device_bridge::ssp`), and with `--controller my.fmu` the variant
+//! `VesRigSystem_<modelIdentifier>.ssp` with the user's controller FMU in the controller slot.
+//! `ves fmu slot` prints the slot (`ves_device_bridge::ssp::CONTROLLER_SLOT`).
 
 use std::path::PathBuf;
 
@@ -51,7 +53,16 @@ pub enum FmuAction {
         /// `<target dir>/fmu/VesEndoscope-<file stem>.fmu`.
         #[arg(long, value_name = "FILE")]
         scenario: Option<PathBuf>,
+        /// Also write the system with this co-simulation controller FMU in the controller
+        /// slot instead of VesController (checked against the slot's variables, see `ves fmu
+        /// slot`): `<target dir>/fmu/VesRigSystem_<modelIdentifier>.ssp`, or `--out`. Builds
+        /// all three FMUs (only with `--model all` or no `--model`).
+        #[arg(long, value_name = "FMU")]
+        controller: Option<PathBuf>,
     },
+    /// Print the controller slot of VesRigSystem.ssp: the variables a controller FMU must
+    /// accept and provide, what they are connected to and what they mean (Markdown table).
+    Slot,
 }
 
 fn packages(model: Model) -> Vec<&'static FmuPackage> {
@@ -68,12 +79,22 @@ fn packages(model: Model) -> Vec<&'static FmuPackage> {
 
 pub fn run(action: FmuAction) -> Result<()> {
     match action {
+        FmuAction::Slot => {
+            print!("{}", ves_device_bridge::ssp::slot_table_markdown());
+            Ok(())
+        }
+        FmuAction::Build {
+            scenario: Some(_),
+            controller: Some(_),
+            ..
+        } => bail!("--scenario and --controller cannot be combined"),
         FmuAction::Build {
             model,
             debug,
             out,
             library,
             scenario: Some(scenario),
+            controller: None,
         } => {
             if model.is_some_and(|m| m != Model::Endoscope) {
                 bail!("--scenario builds the endoscope FMU (--model endoscope)");
@@ -125,7 +146,25 @@ pub fn run(action: FmuAction) -> Result<()> {
             out,
             library,
             scenario: None,
+            controller,
         } => {
+            if let Some(c) = &controller {
+                if model.is_some_and(|m| m != Model::All) || library.is_some() {
+                    bail!("--controller builds the whole system (no --model other than all, no --library)");
+                }
+                if !c.is_file() {
+                    bail!("--controller {}: no such file", c.display());
+                }
+                // Refuse a controller that does not fit before building anything.
+                ves_device_bridge::ssp::check_controller_fmu(c)
+                    .with_context(|| format!("--controller {}", c.display()))?;
+            }
+            let system_out = if controller.is_some() {
+                out.clone()
+            } else {
+                None
+            };
+            let out = if controller.is_some() { None } else { out };
             let model = model.unwrap_or(if out.is_some() || library.is_some() {
                 Model::Endoscope
             } else {
@@ -163,6 +202,18 @@ pub fn run(action: FmuAction) -> Result<()> {
                 println!("VesRigSystem");
                 println!("  connections {}", r.connections);
                 println!("  ssp         {} ({} bytes)", r.path.display(), r.bytes);
+                if let Some(c) = &controller {
+                    let (r, ctl) = ves_device_bridge::ssp::build_ssp_with_controller(
+                        &dir,
+                        c,
+                        system_out.as_deref(),
+                    )
+                    .with_context(|| format!("putting {} into the controller slot", c.display()))?;
+                    println!("{}", ctl.system_name());
+                    println!("  controller  {} ({})", ctl.model_identifier(), c.display());
+                    println!("  connections {}", r.connections);
+                    println!("  ssp         {} ({} bytes)", r.path.display(), r.bytes);
+                }
             }
             Ok(())
         }

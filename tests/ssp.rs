@@ -1,10 +1,13 @@
 //! `VesRigSystem.ssp`'s system structure against the three FMUs' real model descriptions: the
 //! connection table resolves, and a missing or mis-declared variable is an error that names the
-//! FMU and the variable. (The archive itself is run by fmpy in `tests/python/test_ssp.py`.)
+//! FMU and the variable; the controller slot's checks and the variant with an external
+//! controller. (The archives are run by fmpy and ecospy in `tests/python/test_ssp.py`,
+//! `test_importers.py` and `test_controller.py`.)
 
 use ves_device_bridge::ssp::{
-    connections, system_structure_xml, Causality, Descriptions, ModelDescription, ScalarType,
-    RECORDED_OUTPUTS,
+    check_controller, connections, system_structure_xml, system_structure_xml_for, Causality,
+    ControllerChoice, Descriptions, ModelDescription, ScalarType, CONTROLLER_SLOT,
+    RECORDED_OUTPUTS, SLOT_ANNOTATION_TYPE,
 };
 
 fn descriptions() -> Descriptions {
@@ -51,7 +54,8 @@ fn a_missing_variable_is_named() {
         .retain(|v| v.name != "model_depth");
     let e = system_structure_xml(&d).unwrap_err().to_string();
     assert!(
-        e.contains("VesController.fmu has no variable `model_depth`"),
+        e.contains("controller FMU VesController.fmu")
+            && e.contains("missing variable `model_depth`"),
         "{e}"
     );
 
@@ -97,6 +101,100 @@ fn a_binding_that_differs_from_the_default_is_refused() {
     let e = system_structure_xml(&d).unwrap_err().to_string();
     assert!(
         e.contains("Endoscope.drive_mode") && e.contains("differs from the FMU's start value"),
+        "{e}"
+    );
+}
+
+/// The controller slot is checked on its own: a controller lacking a slot variable is
+/// refused naming it; one with a wrong causality or type names variable, expected and found;
+/// every problem is listed at once.
+#[test]
+fn a_controller_that_does_not_fit_the_slot_is_refused_naming_the_variable() {
+    let ctl = || descriptions().remove("Controller").unwrap();
+    assert!(check_controller(&ctl(), "VesController.fmu").is_ok());
+
+    let mut md = ctl();
+    md.model_variables.retain(|v| v.name != "motor_voltage[2]");
+    let e = check_controller(&md, "my.fmu").unwrap_err().to_string();
+    assert!(e.contains("controller FMU my.fmu"), "{e}");
+    assert!(e.contains("missing variable `motor_voltage[2]`"), "{e}");
+
+    let mut md = ctl();
+    for v in &mut md.model_variables {
+        if v.name == "model_depth" {
+            v.causality = Causality::Parameter;
+        }
+        if v.name == "enabled" {
+            v.ty = ScalarType::Real(Default::default());
+        }
+    }
+    md.model_variables.retain(|v| v.name != "force_raw[4]");
+    let e = check_controller(&md, "my.fmu").unwrap_err().to_string();
+    assert!(
+        e.contains("variable `model_depth`: causality expected input, found parameter"),
+        "{e}"
+    );
+    assert!(
+        e.contains("variable `enabled`: type expected Boolean, found Real"),
+        "{e}"
+    );
+    assert!(e.contains("missing variable `force_raw[4]`"), "{e}");
+
+    // An optional slot output may be absent; present, it must fit.
+    let mut md = ctl();
+    md.model_variables.retain(|v| v.name != "fault");
+    assert!(check_controller(&md, "my.fmu").is_ok());
+
+    let mut md = ctl();
+    md.co_simulation = None;
+    let e = check_controller(&md, "me.fmu").unwrap_err().to_string();
+    assert!(e.contains("co-simulation"), "{e}");
+}
+
+/// The variant with an external controller: its own name and source, no VesController
+/// parameter bindings, the slot documented in the SSD, the optional outputs recorded only
+/// when present; a misfit is refused before anything is written.
+#[test]
+fn the_external_controller_variant_puts_the_fmu_in_the_slot() {
+    let ctl = ControllerChoice::External {
+        model_identifier: "MyCtl".into(),
+    };
+    assert_eq!(ctl.file_name(), "VesRigSystem_MyCtl.ssp");
+    let mut d = descriptions();
+    d.get_mut("Controller")
+        .unwrap()
+        .model_variables
+        .retain(|v| v.name != "roll_angle");
+    let xml = system_structure_xml_for(&d, &ctl).expect("variant");
+    assert!(xml.contains(r#"name="VesRigSystem_MyCtl""#));
+    assert!(xml.contains(r#"source="resources/MyCtl.fmu""#));
+    assert!(!xml.contains(r#"<ssv:Parameter name="mode">"#), "{xml}");
+    assert!(xml.contains(r#"<ssv:Parameter name="drive_mode">"#));
+    assert!(xml.contains(&format!(
+        r#"<ssc:Annotation type="{SLOT_ANNOTATION_TYPE}">"#
+    )));
+    for v in CONTROLLER_SLOT {
+        assert!(
+            xml.contains(&format!(r#"<ves:Variable name="{}""#, v.name)),
+            "{} not documented",
+            v.name
+        );
+    }
+    assert!(xml.contains(r#"<ssd:Connector name="fault" kind="output">"#));
+    assert!(!xml.contains(r#"<ssd:Connector name="roll_angle" kind="output">"#));
+    for (se, sv, ee, ev) in connections() {
+        assert!(xml.contains(&format!(
+            r#"<ssd:Connection startElement="{se}" startConnector="{sv}" endElement="{ee}" endConnector="{ev}"/>"#
+        )));
+    }
+
+    d.get_mut("Controller")
+        .unwrap()
+        .model_variables
+        .retain(|v| v.name != "thrust_force");
+    let e = system_structure_xml_for(&d, &ctl).unwrap_err().to_string();
+    assert!(
+        e.contains("MyCtl.fmu") && e.contains("missing variable `thrust_force`"),
         "{e}"
     );
 }

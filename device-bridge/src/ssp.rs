@@ -17,6 +17,17 @@
 //! up in the FMU's `modelDescription.xml`: a missing variable, a wrong causality or mismatched
 //! types are errors naming the component, the FMU and the variable.
 //!
+//! **The controller slot.** [`CONTROLLER_SLOT`] is the contract of the `Controller`
+//! component: each variable a controller must accept (encoder counts, raw force channels, the
+//! endoscope's pose) or provide (motor voltages and enable, the measured hand load), with type,
+//! unit, wiring and meaning, required or optional (recorded when present). It is the system's
+//! connection table, the checks of a controller FMU ([`check_controller`]: a missing
+//! variable is named, a wrong causality or type names variable, expected and found) and the
+//! documentation: an `ssc:Annotation` of type [`SLOT_ANNOTATION_TYPE`] in the component, and
+//! [`slot_table_markdown`] (`ves fmu slot`, the README). [`build_ssp_with_controller`]
+//! (`ves fmu build --controller my.fmu`) writes `VesRigSystem_<modelIdentifier>.ssp` with a
+//! user's co-simulation FMU in the slot.
+//!
 //! **Parameter bindings.** Each component carries an inline `ssv:ParameterSet` with the
 //! parameters that select the model-mode system ([`PARAMETERS`]; they equal the FMUs' start
 //! values). fmpy 0.3.32 reads them but does not apply them (`python -m fmpy.ssp.simulate` applies
@@ -339,6 +350,14 @@ pub enum SspError {
     /// A connector or parameter does not match the FMU's model description.
     #[error("{0}")]
     Variable(String),
+    /// A controller FMU does not fit the controller slot ([`CONTROLLER_SLOT`]).
+    #[error("controller FMU {fmu} does not fit the controller slot of VesRigSystem:\n  {}", .problems.join("\n  "))]
+    Slot {
+        /// The FMU (file or model identifier).
+        fmu: String,
+        /// One line per problem, each naming the variable.
+        problems: Vec<String>,
+    },
     /// Writing the archive failed.
     #[error("writing {path}: {msg}")]
     Write {
@@ -405,16 +424,158 @@ pub fn read_model_description(fmu: &Path) -> Result<ModelDescription, SspError> 
     ModelDescription::from_xml_str(&xml).map_err(|x| e(format!("modelDescription.xml: {x}")))
 }
 
-fn model_identifier(element: &str) -> &'static str {
-    COMPONENTS
-        .iter()
-        .find(|c| c.0 == element)
-        .map_or("?", |c| c.1)
+/// Which controller sits in the `Controller` component.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ControllerChoice {
+    /// The project's `VesController` (`VesRigSystem.ssp`, with its parameter bindings).
+    Ves,
+    /// A user-given controller FMU (`VesRigSystem_<modelIdentifier>.ssp`, no bindings).
+    External {
+        /// Its co-simulation `modelIdentifier` (the file stem in `resources/`).
+        model_identifier: String,
+    },
+}
+
+impl ControllerChoice {
+    /// The controller's model identifier.
+    pub fn model_identifier(&self) -> &str {
+        match self {
+            ControllerChoice::Ves => "VesController",
+            ControllerChoice::External { model_identifier } => model_identifier,
+        }
+    }
+
+    /// The system's name (`VesRigSystem` or `VesRigSystem_<modelIdentifier>`).
+    pub fn system_name(&self) -> String {
+        match self {
+            ControllerChoice::Ves => "VesRigSystem".to_owned(),
+            ControllerChoice::External { model_identifier } => {
+                format!("VesRigSystem_{model_identifier}")
+            }
+        }
+    }
+
+    /// The archive's file name (`<system name>.ssp`).
+    pub fn file_name(&self) -> String {
+        format!("{}.ssp", self.system_name())
+    }
+
+    fn model_identifier_of(&self, element: &str) -> &str {
+        if element == "Controller" {
+            return self.model_identifier();
+        }
+        COMPONENTS
+            .iter()
+            .find(|c| c.0 == element)
+            .map_or("?", |c| c.1)
+    }
+}
+
+fn connector_type(ty: &ScalarType) -> ConnectorType {
+    match ty {
+        ScalarType::Real(_) => ConnectorType::Real,
+        ScalarType::Integer(_) => ConnectorType::Integer,
+        ScalarType::Boolean(_) => ConnectorType::Boolean,
+        ScalarType::String(_) => ConnectorType::String,
+    }
+}
+
+fn causality_name(c: Causality) -> &'static str {
+    match c {
+        Causality::Parameter => "parameter",
+        Causality::CalculatedParameter => "calculatedParameter",
+        Causality::Input => "input",
+        Causality::Output => "output",
+        Causality::Local => "local",
+        Causality::Independent => "independent",
+    }
+}
+
+/// Check a controller FMU's model description against [`CONTROLLER_SLOT`]: it supports
+/// co-simulation, has every required slot variable, and every slot variable it has is of the
+/// slot's causality and type. All problems are reported at once, each naming the variable
+/// (and, for a mismatch, what the slot expects and what the FMU declares). `fmu` names the
+/// FMU in the message.
+pub fn check_controller(md: &ModelDescription, fmu: &str) -> Result<(), SspError> {
+    let mut problems = Vec::new();
+    if md.co_simulation.is_none() {
+        problems.push("no <CoSimulation> element: the slot needs a co-simulation FMU".to_owned());
+    }
+    for s in CONTROLLER_SLOT {
+        let want = s.kind.causality();
+        let unit = if s.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" [{}]", s.unit)
+        };
+        match md.model_variables.iter().find(|v| v.name == s.name) {
+            None if s.required => problems.push(format!(
+                "missing variable `{}` ({} {:?}{unit}: {})",
+                s.name,
+                causality_name(want),
+                s.ty,
+                s.meaning
+            )),
+            None => {}
+            Some(v) => {
+                if v.causality != want {
+                    problems.push(format!(
+                        "variable `{}`: causality expected {}, found {}",
+                        s.name,
+                        causality_name(want),
+                        causality_name(v.causality)
+                    ));
+                }
+                let found = connector_type(&v.ty);
+                if found != s.ty {
+                    problems.push(format!(
+                        "variable `{}`: type expected {:?}, found {found:?}",
+                        s.name, s.ty
+                    ));
+                }
+            }
+        }
+    }
+    if problems.is_empty() {
+        Ok(())
+    } else {
+        Err(SspError::Slot {
+            fmu: fmu.to_owned(),
+            problems,
+        })
+    }
+}
+
+/// The controller slot as a Markdown table (the README's and `ves fmu slot`'s documentation).
+pub fn slot_table_markdown() -> String {
+    let mut s = String::from(
+        "| controller variable | causality | type | unit | connected to | required | meaning |\n\
+         |---|---|---|---|---|---|---|\n",
+    );
+    for v in CONTROLLER_SLOT {
+        let peers: Vec<String> = v.peers.iter().map(|(e, n)| format!("`{e}.{n}`")).collect();
+        s.push_str(&format!(
+            "| `{}` | {} | {:?} | {} | {} | {} | {} |\n",
+            v.name,
+            causality_name(v.kind.causality()),
+            v.ty,
+            if v.unit.is_empty() { "–" } else { v.unit },
+            if peers.is_empty() {
+                "(recorded)".to_owned()
+            } else {
+                peers.join(", ")
+            },
+            if v.required { "yes" } else { "no" },
+            v.meaning
+        ));
+    }
+    s
 }
 
 /// Look a variable up; check causality and CS support.
 fn lookup(
     mds: &Descriptions,
+    ctl: &ControllerChoice,
     element: &str,
     var: &str,
     want: Causality,
@@ -423,7 +584,7 @@ fn lookup(
     let md = mds.get(element).ok_or_else(|| {
         SspError::Variable(format!("no model description for component `{element}`"))
     })?;
-    let fmu = model_identifier(element);
+    let fmu = ctl.model_identifier_of(element);
     let v = md
         .model_variables
         .iter()
@@ -440,12 +601,7 @@ fn lookup(
             v.causality
         )));
     }
-    Ok(match v.ty {
-        ScalarType::Real(_) => ConnectorType::Real,
-        ScalarType::Integer(_) => ConnectorType::Integer,
-        ScalarType::Boolean(_) => ConnectorType::Boolean,
-        ScalarType::String(_) => ConnectorType::String,
-    })
+    Ok(connector_type(&v.ty))
 }
 
 /// The start value of a parameter in its FMU's model description.
@@ -490,8 +646,28 @@ fn end(w: &mut Xw, name: &str) -> Result<(), SspError> {
         .map_err(xml_err)
 }
 
-/// The `SystemStructure.ssd` document for the given model descriptions (checked against them).
+/// The `SystemStructure.ssd` document of `VesRigSystem.ssp` for the given model descriptions
+/// (checked against them).
 pub fn system_structure_xml(mds: &Descriptions) -> Result<String, SspError> {
+    system_structure_xml_for(mds, &ControllerChoice::Ves)
+}
+
+/// The `SystemStructure.ssd` document with the given controller in the `Controller`
+/// component: its model description (`mds["Controller"]`) is checked against the slot
+/// ([`check_controller`]) before the connections are resolved. The parameter bindings
+/// ([`PARAMETERS`]) of the `Controller` are VesController's and are left out for another
+/// controller.
+pub fn system_structure_xml_for(
+    mds: &Descriptions,
+    ctl: &ControllerChoice,
+) -> Result<String, SspError> {
+    if let Some(md) = mds.get("Controller") {
+        check_controller(md, &format!("{}.fmu", ctl.model_identifier()))?;
+    }
+    let params: Vec<&(&str, &str, ParamValue)> = PARAMETERS
+        .iter()
+        .filter(|p| p.0 != "Controller" || *ctl == ControllerChoice::Ves)
+        .collect();
     // Connectors per element, in first-use order: (name, kind, type).
     let mut connectors: BTreeMap<&str, Vec<(&str, &str, ConnectorType)>> = BTreeMap::new();
     let mut add = |el: &'static str, var: &'static str, kind: &'static str, ty: ConnectorType| {
@@ -502,8 +678,8 @@ pub fn system_structure_xml(mds: &Descriptions) -> Result<String, SspError> {
     };
     let conns = connections();
     for &(se, sv, ee, ev) in &conns {
-        let ts = lookup(mds, se, sv, Causality::Output, "connection start")?;
-        let te = lookup(mds, ee, ev, Causality::Input, "connection end")?;
+        let ts = lookup(mds, ctl, se, sv, Causality::Output, "connection start")?;
+        let te = lookup(mds, ctl, ee, ev, Causality::Input, "connection end")?;
         if ts != te {
             return Err(SspError::Variable(format!(
                 "connection {se}.{sv} → {ee}.{ev}: type {ts:?} does not match {te:?}"
@@ -512,16 +688,23 @@ pub fn system_structure_xml(mds: &Descriptions) -> Result<String, SspError> {
         add(se, sv, "output", ts);
         add(ee, ev, "input", te);
     }
+    // The controller's optional outputs are recorded when it has them (checked by
+    // check_controller).
+    let has = |el: &str, var: &str| {
+        mds.get(el)
+            .is_some_and(|md| md.model_variables.iter().any(|v| v.name == var))
+    };
     let slot_recorded = CONTROLLER_SLOT
         .iter()
         .filter(|v| v.kind == SlotKind::Output && v.peers.is_empty())
+        .filter(|v| v.required || has("Controller", v.name))
         .map(|v| ("Controller", v.name));
     for (el, var) in RECORDED_OUTPUTS.iter().copied().chain(slot_recorded) {
-        let t = lookup(mds, el, var, Causality::Output, "recorded output")?;
+        let t = lookup(mds, ctl, el, var, Causality::Output, "recorded output")?;
         add(el, var, "output", t);
     }
-    for &(el, var, val) in PARAMETERS {
-        let t = lookup(mds, el, var, Causality::Parameter, "parameter binding")?;
+    for &&(el, var, val) in &params {
+        let t = lookup(mds, ctl, el, var, Causality::Parameter, "parameter binding")?;
         let ok = matches!(
             (t, val),
             (ConnectorType::Integer, ParamValue::Integer(_))
@@ -544,6 +727,16 @@ pub fn system_structure_xml(mds: &Descriptions) -> Result<String, SspError> {
         }
     }
 
+    let system_name = ctl.system_name();
+    let description = match ctl {
+        ControllerChoice::Ves => "VES-II rig in model mode: VesController drives VesRig from the \
+                                  force-driven VesEndoscope's position (paper section 4.1)"
+            .to_owned(),
+        ControllerChoice::External { model_identifier } => format!(
+            "VES-II rig in model mode with the external controller {model_identifier} in the \
+             controller slot: it drives VesRig from the force-driven VesEndoscope's position"
+        ),
+    };
     let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
     w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))
         .map_err(xml_err)?;
@@ -564,18 +757,15 @@ pub fn system_structure_xml(mds: &Descriptions) -> Result<String, SspError> {
                 "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
             ),
             ("version", "1.0"),
-            ("name", "VesRigSystem"),
-            (
-                "description",
-                "VES-II rig in model mode: VesController drives VesRig from the force-driven \
-                 VesEndoscope's position (paper section 4.1)",
-            ),
+            ("name", &system_name),
+            ("description", &description),
             ("generationTool", "ves fmu build"),
         ],
     )?;
-    start(&mut w, "ssd:System", &[("name", "VesRigSystem")])?;
+    start(&mut w, "ssd:System", &[("name", &system_name)])?;
     start(&mut w, "ssd:Elements", &[])?;
-    for (el, fmu) in COMPONENTS {
+    for (el, _) in COMPONENTS {
+        let fmu = ctl.model_identifier_of(el);
         let source = format!("resources/{fmu}.fmu");
         start(
             &mut w,
@@ -593,7 +783,7 @@ pub fn system_structure_xml(mds: &Descriptions) -> Result<String, SspError> {
             end(&mut w, "ssd:Connector")?;
         }
         end(&mut w, "ssd:Connectors")?;
-        let params: Vec<_> = PARAMETERS.iter().filter(|p| p.0 == el).collect();
+        let params: Vec<_> = params.iter().filter(|p| p.0 == el).collect();
         if !params.is_empty() {
             start(&mut w, "ssd:ParameterBindings", &[])?;
             start(&mut w, "ssd:ParameterBinding", &[])?;
@@ -619,6 +809,9 @@ pub fn system_structure_xml(mds: &Descriptions) -> Result<String, SspError> {
             end(&mut w, "ssd:ParameterValues")?;
             end(&mut w, "ssd:ParameterBinding")?;
             end(&mut w, "ssd:ParameterBindings")?;
+        }
+        if el == "Controller" {
+            write_slot_annotation(&mut w)?;
         }
         end(&mut w, "ssd:Component")?;
     }
@@ -649,21 +842,131 @@ pub fn system_structure_xml(mds: &Descriptions) -> Result<String, SspError> {
     Ok(s)
 }
 
+/// The annotation type of the controller-slot documentation in the SSD.
+pub const SLOT_ANNOTATION_TYPE: &str = "org.ves.controller-slot";
+
+/// `<ssd:Annotations>` of the `Controller` component: [`CONTROLLER_SLOT`] as XML, so that a
+/// user of the archive sees which variables a controller in this component must have.
+fn write_slot_annotation(w: &mut Xw) -> Result<(), SspError> {
+    start(w, "ssd:Annotations", &[])?;
+    start(w, "ssc:Annotation", &[("type", SLOT_ANNOTATION_TYPE)])?;
+    start(
+        w,
+        "ves:ControllerSlot",
+        &[
+            ("xmlns:ves", "urn:ves:controller-slot:1"),
+            (
+                "description",
+                "The controller slot: a co-simulation FMU in this component must have every \
+                 required variable below with this causality and type (ves fmu build \
+                 --controller checks it); the optional outputs are recorded when present",
+            ),
+        ],
+    )?;
+    for v in CONTROLLER_SLOT {
+        let peers: Vec<String> = v.peers.iter().map(|(e, n)| format!("{e}.{n}")).collect();
+        let ty = format!("{:?}", v.ty);
+        let mut attrs = vec![
+            ("name", v.name),
+            ("causality", causality_name(v.kind.causality())),
+            ("type", &ty),
+        ];
+        if !v.unit.is_empty() {
+            attrs.push(("unit", v.unit));
+        }
+        let peers = peers.join(" ");
+        if !peers.is_empty() {
+            attrs.push(("connectedTo", &peers));
+        }
+        attrs.push(("required", if v.required { "true" } else { "false" }));
+        attrs.push(("description", v.meaning));
+        empty(w, "ves:Variable", &attrs)?;
+    }
+    end(w, "ves:ControllerSlot")?;
+    end(w, "ssc:Annotation")?;
+    end(w, "ssd:Annotations")
+}
+
+/// Write `VesRigSystem_<modelIdentifier>.ssp` (or `out`): the system with the controller FMU
+/// `controller` in the controller slot, next to `VesEndoscope.fmu` and `VesRig.fmu` from
+/// `fmu_dir`. The controller's model description is checked against [`CONTROLLER_SLOT`] (an
+/// error names every missing or mis-declared variable). Returns the report and the choice
+/// (with the controller's model identifier).
+pub fn build_ssp_with_controller(
+    fmu_dir: &Path,
+    controller: &Path,
+    out: Option<&Path>,
+) -> Result<(SspReport, ControllerChoice), SspError> {
+    let (md, ctl) = check_controller_fmu(controller)?;
+    let out = out
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| fmu_dir.join(ctl.file_name()));
+    let r = write_system(fmu_dir, Some((controller, md)), &ctl, &out)?;
+    Ok((r, ctl))
+}
+
+/// Read a controller FMU's model description and check it against [`CONTROLLER_SLOT`]
+/// ([`check_controller`]; also: its `modelIdentifier` must not be another component's).
+pub fn check_controller_fmu(
+    controller: &Path,
+) -> Result<(ModelDescription, ControllerChoice), SspError> {
+    let md = read_model_description(controller)?;
+    let id = md
+        .co_simulation
+        .as_ref()
+        .map(|c| c.model_identifier.clone())
+        .ok_or_else(|| SspError::Slot {
+            fmu: controller.display().to_string(),
+            problems: vec!["no <CoSimulation> element: the slot needs a co-simulation FMU".into()],
+        })?;
+    if COMPONENTS.iter().any(|c| c.0 != "Controller" && c.1 == id) {
+        return Err(SspError::Slot {
+            fmu: controller.display().to_string(),
+            problems: vec![format!(
+                "modelIdentifier `{id}` is that of another component of the system"
+            )],
+        });
+    }
+    check_controller(&md, &controller.display().to_string())?;
+    let ctl = ControllerChoice::External {
+        model_identifier: id,
+    };
+    Ok((md, ctl))
+}
+
 /// Read the three FMUs from `fmu_dir` (`<id>.fmu`), check the connection table against their
 /// model descriptions and write `out` (`VesRigSystem.ssp`) via a temporary file and rename.
 pub fn build_ssp(fmu_dir: &Path, out: &Path) -> Result<SspReport, SspError> {
+    write_system(fmu_dir, None, &ControllerChoice::Ves, out)
+}
+
+fn write_system(
+    fmu_dir: &Path,
+    mut controller: Option<(&Path, ModelDescription)>,
+    ctl: &ControllerChoice,
+    out: &Path,
+) -> Result<SspReport, SspError> {
     let mut mds = Descriptions::new();
     let mut files = Vec::new();
     for (el, id) in COMPONENTS {
-        let p = fmu_dir.join(format!("{id}.fmu"));
-        mds.insert(el, read_model_description(&p)?);
+        let (p, md) = match (el, controller.take()) {
+            ("Controller", Some((p, md))) => (p.to_path_buf(), md),
+            (_, c) => {
+                controller = c;
+                let p = fmu_dir.join(format!("{id}.fmu"));
+                let md = read_model_description(&p)?;
+                (p, md)
+            }
+        };
+        let id = ctl.model_identifier_of(el);
+        mds.insert(el, md);
         let bytes = std::fs::read(&p).map_err(|e| SspError::Fmu {
             path: p.clone(),
             msg: e.to_string(),
         })?;
         files.push((format!("resources/{id}.fmu"), bytes, 0o644));
     }
-    let ssd = system_structure_xml(&mds)?;
+    let ssd = system_structure_xml_for(&mds, ctl)?;
     let mut entries = vec![("SystemStructure.ssd".to_owned(), ssd.into_bytes(), 0o644)];
     entries.extend(files);
     entries.sort_by(|a, b| a.0.cmp(&b.0));
