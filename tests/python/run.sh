@@ -28,3 +28,5 @@ exact="$target/fmu/VesEndoscope-motion_insertion.fmu"
 CARGO_TARGET_DIR="$target" "$target/release/ves" fmu build --scenario "$root/fmu/endoscope/resources/motion_insertion.toml" --out "$exact" >/dev/null
 VES_FMU_DIR="$target/fmu" VES_EXACT_FMU="$exact" "$venv/bin/python" "$root/tests/python/test_importers.py"
 VES_BIN="$target/release/ves" "$venv/bin/python" "$root/tests/python/test_anatomy_vtk.py"
+# Controller design (README "Controller design"); bounded: a hung importer must not hang CI.
+CARGO_TARGET_DIR="$target" VES_FMU_DIR="$target/fmu" VES_BIN="$target/release/ves" timeout 1200 "$venv/bin/python" "$root/tests/python/test_controller.py"
