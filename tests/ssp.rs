@@ -5,9 +5,9 @@
 //! `test_importers.py` and `test_controller.py`.)
 
 use ves_device_bridge::ssp::{
-    check_controller, connections, system_structure_xml, system_structure_xml_for, Causality,
-    ControllerChoice, Descriptions, ModelDescription, ScalarType, CONTROLLER_SLOT,
-    RECORDED_OUTPUTS, SLOT_ANNOTATION_TYPE,
+    check_controller, connections, slot_table_markdown, system_structure_xml,
+    system_structure_xml_for, Causality, ControllerChoice, Descriptions, ModelDescription,
+    ScalarType, CONTROLLER_SLOT, RECORDED_OUTPUTS, SLOT_ANNOTATION_TYPE,
 };
 
 fn descriptions() -> Descriptions {
@@ -196,5 +196,16 @@ fn the_external_controller_variant_puts_the_fmu_in_the_slot() {
     assert!(
         e.contains("MyCtl.fmu") && e.contains("missing variable `thrust_force`"),
         "{e}"
+    );
+}
+/// The README documents the slot with the table `ves fmu slot` prints (no second list).
+#[test]
+fn the_readme_shows_the_slot_table() {
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md"))
+        .expect("README.md");
+    assert!(
+        readme.contains(&slot_table_markdown()),
+        "README.md's controller slot table differs from `ves fmu slot`:\n{}",
+        slot_table_markdown()
     );
 }
