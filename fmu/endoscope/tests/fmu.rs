@@ -1124,3 +1124,41 @@ fn tip_angulation_turns_the_tip_direction_through_the_fmu() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The FMU's Real outputs and the physics core's named scalars
+/// ([`ves_physics::StepOutputs::scalar`], what `ves linearize` selects outputs by) are one
+/// quantity per name: after two internal steps of the deformable example in co-simulation,
+/// every Real output whose name the core knows equals the core's value of the same run
+/// (co-simulation reproduces `ves run` exactly).
+#[test]
+fn real_outputs_and_the_physics_named_scalars_agree() {
+    use ves_endoscope_fmu::package::{example_scenario, DEFORMABLE_EXAMPLE};
+    use ves_fmi_export::{Causality, VarType};
+    let mut inst = cs("named_scalars");
+    set_scenario(&mut inst, DEFORMABLE_EXAMPLE);
+    inst.set_boolean(&[vr::USE_SCENARIO_PROGRAM], &[1]).unwrap();
+    init(&mut inst, 0.0, None);
+    let sc = Scenario::from_toml_str(example_scenario(DEFORMABLE_EXAMPLE).unwrap()).unwrap();
+    let h = sc.internal_step;
+    inst.do_step(0.0, 2.0 * h, true).unwrap();
+    let mut runner = Runner::new(&sc).unwrap();
+    runner.step().unwrap();
+    let o = runner.step().unwrap().clone();
+    let mut compared = 0;
+    for v in vars::table().specs() {
+        if v.causality != Causality::Output || !matches!(v.ty, VarType::Real { .. }) {
+            continue;
+        }
+        let Some(expect) = o.scalar(&v.name) else {
+            continue;
+        };
+        let got = get1(&mut inst, v.value_reference);
+        assert_eq!(got, expect, "{}", v.name);
+        compared += 1;
+    }
+    // 4 handle/pose scalars, 3 + 3 tip, 6 wrench, 3 colon force, colon axial force, max
+    // contact force, max penetration, 4 energies/powers, 2 colon body, the Real metrics.
+    assert!(compared >= 30, "{compared} outputs compared");
+    assert!(o.scalar("no_such_output").is_none());
+    assert!(o.scalar("tip_position[4]").is_none());
+}

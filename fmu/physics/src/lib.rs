@@ -129,6 +129,7 @@ pub mod drive;
 pub mod error;
 pub mod expert;
 pub mod geometry;
+pub mod linearize;
 pub mod metrics;
 pub mod outputs;
 pub mod runner;

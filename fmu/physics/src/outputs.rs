@@ -144,6 +144,57 @@ pub struct StepOutputs {
     pub metrics: MetricsOutputs,
 }
 
+impl StepOutputs {
+    /// The scalar output named as the endoscope FMU's Real output of the same quantity
+    /// (`handle_force`, `handle_torque`, `insertion_depth_actual`, `roll_angle_actual`,
+    /// `tip_position[1..3]`, `tip_direction[1..3]`, `handle_wrench[1..6]`,
+    /// `colon_force[1..3]`, `colon_axial_force`, `max_contact_force`, `max_penetration`,
+    /// `elastic_energy`, `wall_energy`, `dissipated_power`, `input_power`,
+    /// `max_tether_stretch`, `colon_elastic_energy`, and the Real trainee metrics by their
+    /// names); `None` for any other name. The FMU's rows of these outputs read through it,
+    /// so a name means one quantity everywhere (`ves linearize` selects outputs by it).
+    #[must_use]
+    pub fn scalar(&self, name: &str) -> Option<f64> {
+        let indexed = |prefix: &str, n: usize| -> Option<usize> {
+            let k: usize = name.strip_prefix(prefix)?.strip_suffix(']')?.parse().ok()?;
+            (1..=n).contains(&k).then(|| k - 1)
+        };
+        if let Some(k) = indexed("tip_position[", 3) {
+            return Some(self.tip_position[k]);
+        }
+        if let Some(k) = indexed("tip_direction[", 3) {
+            return Some(self.tip_direction[k]);
+        }
+        if let Some(k) = indexed("handle_wrench[", 6) {
+            return Some(self.handle_wrench[k]);
+        }
+        if let Some(k) = indexed("colon_force[", 3) {
+            return Some(self.colon_force[k]);
+        }
+        Some(match name {
+            "handle_force" => self.handle_force,
+            "handle_torque" => self.handle_torque,
+            "insertion_depth_actual" => self.insertion_depth,
+            "roll_angle_actual" => self.roll_angle,
+            "colon_axial_force" => self.colon_axial_force,
+            "max_contact_force" => self.max_contact_force,
+            "max_penetration" => self.max_penetration,
+            "elastic_energy" => self.elastic_energy,
+            "wall_energy" => self.wall_energy,
+            "dissipated_power" => self.dissipated_power,
+            "input_power" => self.input_power,
+            "max_tether_stretch" => self.max_tether_stretch,
+            "colon_elastic_energy" => self.colon_elastic_energy,
+            _ => {
+                let k = crate::metrics::METRIC_FIELDS
+                    .iter()
+                    .position(|f| f.name == name && !f.integer)?;
+                self.metrics.value(k)
+            }
+        })
+    }
+}
+
 /// Outcome of the last conic solve of a step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum SolveStatus {

@@ -37,16 +37,47 @@ pub struct DriveInputs {
 }
 
 impl DriveInputs {
+    /// Names of the six inputs, in the order of [`Self::get`] (the endoscope FMU's input
+    /// variables have these names).
+    pub const NAMES: [&'static str; 6] = [
+        "insertion_depth",
+        "roll_angle",
+        "thrust_force",
+        "twist_torque",
+        "tip_angulation_ud",
+        "tip_angulation_lr",
+    ];
+
+    /// Input `k` of [`Self::NAMES`].
+    #[must_use]
+    pub fn get(&self, k: usize) -> f64 {
+        match k {
+            0 => self.insertion_depth,
+            1 => self.roll_angle,
+            2 => self.thrust_force,
+            3 => self.twist_torque,
+            4 => self.angulation_ud,
+            5 => self.angulation_lr,
+            _ => f64::NAN,
+        }
+    }
+
+    /// Sets input `k` of [`Self::NAMES`] (an index beyond them is ignored).
+    pub fn set(&mut self, k: usize, v: f64) {
+        match k {
+            0 => self.insertion_depth = v,
+            1 => self.roll_angle = v,
+            2 => self.thrust_force = v,
+            3 => self.twist_torque = v,
+            4 => self.angulation_ud = v,
+            5 => self.angulation_lr = v,
+            _ => {}
+        }
+    }
+
     pub(crate) fn check(&self) -> Result<(), StepError> {
-        let vals = [
-            ("insertion_depth", self.insertion_depth),
-            ("roll_angle", self.roll_angle),
-            ("thrust_force", self.thrust_force),
-            ("twist_torque", self.twist_torque),
-            ("tip_angulation_ud", self.angulation_ud),
-            ("tip_angulation_lr", self.angulation_lr),
-        ];
-        for (name, value) in vals {
+        for (k, name) in Self::NAMES.into_iter().enumerate() {
+            let value = self.get(k);
             if !value.is_finite() {
                 return Err(StepError::NonFiniteInput { name, value });
             }
@@ -670,11 +701,26 @@ impl Simulation {
     /// the outputs and the counters as they were: a side-effect-free "what if" used for
     /// finite-difference haptic stiffness (directional derivatives).
     pub fn probe(&mut self, h: f64, inputs: &DriveInputs) -> Result<StepOutputs, StepError> {
+        self.probe_with_state(h, inputs, None)
+    }
+
+    /// [`Self::probe`] that also writes the continuous states at the end of the probed step
+    /// into `end` (layout of [`Self::get_continuous_states`]): one evaluation of the step
+    /// map x_{k+1} = Φ(x_k, u_k) for linearization.
+    pub fn probe_with_state(
+        &mut self,
+        h: f64,
+        inputs: &DriveInputs,
+        end: Option<&mut [f64]>,
+    ) -> Result<StepOutputs, StepError> {
         let state = self.state.clone();
         let outputs = self.outputs.clone();
         let stats = self.stats;
         let metrics = self.metrics.clone();
         let r = self.step(h, inputs).cloned();
+        if let (Ok(_), Some(end)) = (&r, end) {
+            self.get_continuous_states(end);
+        }
         self.state = state;
         self.outputs = outputs;
         self.stats = stats;
