@@ -10,6 +10,7 @@ mod bridge_cmd;
 mod calibrate_cmd;
 mod csv_out;
 mod fmu_cmd;
+mod linearize_cmd;
 mod rig_cmd;
 mod run_cmd;
 mod run_plot;
@@ -185,6 +186,10 @@ enum Command {
         #[command(subcommand)]
         action: anatomy_cmd::AnatomyAction,
     },
+    /// Linear model of the endoscope at an operating point of a scenario run: discrete-time
+    /// A, B, C, D at the scenario's step, inputs and outputs named as the VesEndoscope FMU's
+    /// variables, written as .json, .npz or .mat.
+    Linearize(linearize_cmd::LinearizeArgs),
     /// Scenario utilities.
     Scenario {
         #[command(subcommand)]
@@ -283,6 +288,7 @@ fn main() -> std::process::ExitCode {
         } => calibrate_cmd::run(&spec, grid, iterations, &out, quiet),
         Command::CalibrateTarget { out } => calibrate_cmd::target(&out),
         Command::Anatomy { action } => anatomy_cmd::run(action),
+        Command::Linearize(a) => linearize_cmd::run(&a),
         Command::Scenario { action } => match action {
             ScenarioAction::Default => {
                 print!("{}", ves_physics::scenario::ADULT_SCENARIO_TOML);

@@ -6,7 +6,9 @@
 #      README snippet), test_rig_fmus.py, test_ssp.py (fmpy's SSP run vs the bridge),
 #      test_me_integrators.py (explicit-Euler importer at 1 ms .. 0.1 s, CVode vs CS) and
 #      test_importers.py (fmu-manipulation-toolbox's checker, ecospy vs fmpy on each FMU and
-#      on VesRigSystem.ssp, a scenario-exact FMU) and test_anatomy_vtk.py (`ves anatomy import`
+#      on VesRigSystem.ssp, a scenario-exact FMU), test_linearize.py (`ves linearize` files,
+#      scripts/ves_linear.py over the FMU's directional derivatives, the FMU's step response
+#      against the linear model) and test_anatomy_vtk.py (`ves anatomy import`
 #      on centrelines written by VTK's vtkXMLPolyDataWriter in every encoding).
 # Uses $CARGO and $CARGO_TARGET_DIR when set.
 set -euo pipefail
@@ -27,4 +29,5 @@ VES_FMU="$fmu" "$venv/bin/python" "$root/tests/python/test_me_integrators.py"
 exact="$target/fmu/VesEndoscope-motion_insertion.fmu"
 CARGO_TARGET_DIR="$target" "$target/release/ves" fmu build --scenario "$root/fmu/endoscope/resources/motion_insertion.toml" --out "$exact" >/dev/null
 VES_FMU_DIR="$target/fmu" VES_EXACT_FMU="$exact" "$venv/bin/python" "$root/tests/python/test_importers.py"
+VES_BIN="$target/release/ves" VES_EXACT_FMU="$exact" VES_SCENARIO="$root/fmu/endoscope/resources/motion_insertion.toml" "$venv/bin/python" "$root/tests/python/test_linearize.py"
 VES_BIN="$target/release/ves" "$venv/bin/python" "$root/tests/python/test_anatomy_vtk.py"

@@ -1,0 +1,414 @@
+//! `ves linearize`: the discrete-time linear model of the endoscope at an operating point of a
+//! scenario run ([`ves_physics::linearize`]), written as JSON, NumPy `.npz` or MATLAB `.mat`.
+//!
+//! The run goes to `--at` with the scenario's own drive (programs or the scripted expert);
+//! the operating point is the state there with the inputs of its last step held. Inputs and
+//! outputs are named as the VesEndoscope FMU's variables, units from the FMU's variable table.
+//!
+//! Files (all carry the same data; matrices row-major in JSON, as arrays in `.npz`/`.mat`):
+//! `dt` [s], `time` [s], `A` (n×n), `B` (n×m), `C` (p×n), `D` (p×m), `u0` (m), `y0` (p),
+//! `x0` (n), `inputs`/`outputs` (names), `input_units`/`output_units`.
+//! `.npz`: one `.npy` per name (little-endian float64; names as fixed-width unicode), zip
+//! as `numpy.savez` writes it. `.mat`: MATLAB level-5 MAT-file, double matrices and char
+//! matrices (names padded with spaces), readable by `scipy.io.loadmat` and MATLAB.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use nalgebra::DMatrix;
+use ves_fmi_export::VarType;
+use ves_physics::linearize::{linearize, LinearModel};
+use ves_physics::{DriveInputs, DriveMode, Runner};
+
+/// Arguments of `ves linearize`.
+#[derive(clap::Args)]
+pub struct LinearizeArgs {
+    /// Scenario TOML file; omitted = the embedded case of --case.
+    scenario: Option<PathBuf>,
+    /// Embedded case (`ves scenario list`) when no file is given.
+    #[arg(long)]
+    case: Option<String>,
+    /// Time of the operating point [s] (rounded to the scenario's step grid).
+    #[arg(long)]
+    at: f64,
+    /// Inputs, comma-separated FMU input names (default: insertion_depth,roll_angle when
+    /// motion-driven; thrust_force,twist_torque when force-driven).
+    #[arg(long, value_delimiter = ',')]
+    inputs: Vec<String>,
+    /// Outputs, comma-separated FMU Real output names (default: handle_force,handle_torque
+    /// when motion-driven, insertion_depth_actual,roll_angle_actual when force-driven, then
+    /// tip_position[1..3]).
+    #[arg(long, value_delimiter = ',')]
+    outputs: Vec<String>,
+    /// Output file: .json, .npz or .mat.
+    #[arg(long, default_value = "model.json")]
+    out: PathBuf,
+}
+
+/// Runs the command.
+pub fn run(a: &LinearizeArgs) -> Result<()> {
+    let sc = crate::run_cmd::load_scenario(a.scenario.as_deref(), a.case.as_deref())?;
+    let h = sc.internal_step;
+    if !(a.at.is_finite() && a.at >= 0.0 && a.at <= sc.duration) {
+        bail!(
+            "--at {} s is outside the scenario's run [0, {}] s",
+            a.at,
+            sc.duration
+        );
+    }
+    let motion = sc.drive.mode == DriveMode::Motion;
+    let inputs: Vec<String> = if a.inputs.is_empty() {
+        let d: [&str; 2] = if motion {
+            ["insertion_depth", "roll_angle"]
+        } else {
+            ["thrust_force", "twist_torque"]
+        };
+        d.map(String::from).to_vec()
+    } else {
+        a.inputs.clone()
+    };
+    let input_idx = inputs
+        .iter()
+        .map(|n| {
+            DriveInputs::NAMES
+                .iter()
+                .position(|x| x == n)
+                .with_context(|| {
+                    format!(
+                        "unknown input \"{n}\" (inputs: {})",
+                        DriveInputs::NAMES.join(", ")
+                    )
+                })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let outputs: Vec<String> = if a.outputs.is_empty() {
+        let first: [&str; 2] = if motion {
+            ["handle_force", "handle_torque"]
+        } else {
+            ["insertion_depth_actual", "roll_angle_actual"]
+        };
+        first
+            .into_iter()
+            .chain(["tip_position[1]", "tip_position[2]", "tip_position[3]"])
+            .map(String::from)
+            .collect()
+    } else {
+        a.outputs.clone()
+    };
+    let ext = a
+        .out
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    if !matches!(ext.as_str(), "json" | "npz" | "mat") {
+        bail!(
+            "--out {}: the file must end in .json, .npz or .mat",
+            a.out.display()
+        );
+    }
+    let mut runner = Runner::new(&sc)?;
+    let steps = (a.at / h).round() as u64;
+    for _ in 0..steps {
+        if runner.done() {
+            break;
+        }
+        runner
+            .step()
+            .with_context(|| format!("running to the operating point (t = {} s)", a.at))?;
+    }
+    let u0 = runner.sim.state().drive;
+    let model = linearize(&mut runner.sim, h, &u0, &input_idx, &outputs)?;
+    let file = LinearFile {
+        scenario: a.scenario.as_ref().map_or_else(
+            || format!("case {}", a.case.as_deref().unwrap_or("adult")),
+            |p| p.display().to_string(),
+        ),
+        input_units: inputs.iter().map(|n| unit_of(n)).collect(),
+        output_units: outputs.iter().map(|n| unit_of(n)).collect(),
+        inputs,
+        model,
+    };
+    match ext.as_str() {
+        "json" => write_json(&file, &a.out)?,
+        "npz" => write_npz(&file, &a.out)?,
+        _ => write_mat(&file, &a.out)?,
+    }
+    print_summary(&file, &a.out);
+    Ok(())
+}
+
+/// Unit of an FMU variable from the endoscope FMU's table ("" when it has none).
+fn unit_of(name: &str) -> String {
+    let t = ves_endoscope_fmu::vars::table();
+    t.row_by_name(name)
+        .and_then(|r| match &t.specs()[r].ty {
+            VarType::Real { unit, .. } => unit.clone(),
+            _ => None,
+        })
+        .unwrap_or_default()
+}
+
+/// What a model file holds.
+pub struct LinearFile {
+    pub scenario: String,
+    pub inputs: Vec<String>,
+    pub input_units: Vec<String>,
+    pub output_units: Vec<String>,
+    pub model: LinearModel,
+}
+
+fn matrix(rows: &[Vec<f64>], cols: usize) -> DMatrix<f64> {
+    DMatrix::from_fn(rows.len(), cols, |i, j| rows[i][j])
+}
+
+/// Steady-state gain D + C (I − A)⁻¹ B of the deviation model (None if I − A is singular).
+fn dc_gain(m: &LinearModel) -> Option<DMatrix<f64>> {
+    let n = m.n_states();
+    let a = matrix(&m.a, n);
+    let b = matrix(&m.b, m.inputs.len());
+    let c = matrix(&m.c, n);
+    let d = matrix(&m.d, m.inputs.len());
+    let lu = (DMatrix::identity(n, n) - a).lu();
+    lu.solve(&b).map(|x| d + c * x)
+}
+
+fn print_summary(f: &LinearFile, out: &Path) {
+    let m = &f.model;
+    let n = m.n_states();
+    let radius = matrix(&m.a, n)
+        .complex_eigenvalues()
+        .iter()
+        .map(|z| z.norm())
+        .fold(0.0, f64::max);
+    println!(
+        "operating point  t = {:.4} s of {} (inputs of its last step held)",
+        m.time, f.scenario
+    );
+    println!(
+        "model            discrete, dt = {} s: {n} states, {} inputs, {} outputs; spectral radius of A {radius:.6}",
+        m.dt,
+        m.inputs.len(),
+        m.outputs.len()
+    );
+    for (k, name) in f.inputs.iter().enumerate() {
+        println!(
+            "  input  {name:24} u0 = {:>12.6e} {}",
+            m.u0[k], f.input_units[k]
+        );
+    }
+    for (k, name) in m.outputs.iter().enumerate() {
+        println!(
+            "  output {name:24} y0 = {:>12.6e} {}",
+            m.y0[k], f.output_units[k]
+        );
+    }
+    if let Some(g) = dc_gain(m) {
+        println!("steady-state gain (held input deviation -> output deviation):");
+        for (i, o) in m.outputs.iter().enumerate() {
+            let row: Vec<String> = (0..f.inputs.len())
+                .map(|j| format!("{:>12.5e}", g[(i, j)]))
+                .collect();
+            println!("  {o:24} {}", row.join(" "));
+        }
+    }
+    println!("written          {}", out.display());
+}
+
+fn write_json(f: &LinearFile, out: &Path) -> Result<()> {
+    let m = &f.model;
+    let sig = |names: &[String], units: &[String], values: &[f64]| -> serde_json::Value {
+        names
+            .iter()
+            .zip(units)
+            .zip(values)
+            .map(|((n, u), v)| serde_json::json!({"name": n, "unit": u, "value": v}))
+            .collect()
+    };
+    let v = serde_json::json!({
+        "kind": "discrete",
+        "dt": m.dt,
+        "scenario": f.scenario,
+        "time": m.time,
+        "inputs": sig(&f.inputs, &f.input_units, &m.u0),
+        "outputs": sig(&m.outputs, &f.output_units, &m.y0),
+        "n_states": m.n_states(),
+        "x0": m.x0,
+        "A": m.a, "B": m.b, "C": m.c, "D": m.d,
+    });
+    std::fs::write(out, serde_json::to_string_pretty(&v)? + "\n")
+        .with_context(|| format!("writing {}", out.display()))
+}
+
+/// `(name, rows, cols, row-major values)` of every numeric array of the file.
+fn arrays(f: &LinearFile) -> Vec<(&'static str, usize, usize, Vec<f64>)> {
+    let m = &f.model;
+    let (n, k, p) = (m.n_states(), m.inputs.len(), m.outputs.len());
+    let flat = |rows: &[Vec<f64>]| rows.iter().flatten().copied().collect::<Vec<f64>>();
+    vec![
+        ("A", n, n, flat(&m.a)),
+        ("B", n, k, flat(&m.b)),
+        ("C", p, n, flat(&m.c)),
+        ("D", p, k, flat(&m.d)),
+        ("u0", k, 1, m.u0.clone()),
+        ("y0", p, 1, m.y0.clone()),
+        ("x0", n, 1, m.x0.clone()),
+        ("dt", 1, 1, vec![m.dt]),
+        ("time", 1, 1, vec![m.time]),
+    ]
+}
+
+fn string_arrays(f: &LinearFile) -> Vec<(&'static str, Vec<String>)> {
+    vec![
+        ("inputs", f.inputs.clone()),
+        ("outputs", f.model.outputs.clone()),
+        ("input_units", f.input_units.clone()),
+        ("output_units", f.output_units.clone()),
+    ]
+}
+
+/// One `.npy` (format 1.0): magic, header dict padded to a multiple of 64 bytes, data.
+fn npy(descr: &str, shape: &str, data: &[u8]) -> Vec<u8> {
+    let mut header = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {shape}, }}");
+    let unpadded = 10 + header.len() + 1;
+    header.push_str(&" ".repeat((64 - unpadded % 64) % 64));
+    header.push('\n');
+    let mut b = b"\x93NUMPY\x01\x00".to_vec();
+    b.extend_from_slice(
+        &u16::try_from(header.len())
+            .unwrap_or(u16::MAX)
+            .to_le_bytes(),
+    );
+    b.extend_from_slice(header.as_bytes());
+    b.extend_from_slice(data);
+    b
+}
+
+fn write_npz(f: &LinearFile, out: &Path) -> Result<()> {
+    let mut entries: Vec<ves_fmi_export::package::Entry> = Vec::new();
+    for (name, r, c, v) in arrays(f) {
+        let shape = match name {
+            "dt" | "time" => "()".to_string(),
+            "u0" | "y0" | "x0" => format!("({r},)"),
+            _ => format!("({r}, {c})"),
+        };
+        let data: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
+        entries.push((format!("{name}.npy"), npy("<f8", &shape, &data), 0o644));
+    }
+    for (name, list) in string_arrays(f) {
+        let width = list
+            .iter()
+            .map(|s| s.chars().count())
+            .max()
+            .unwrap_or(1)
+            .max(1);
+        let mut data = Vec::new();
+        for s in &list {
+            let mut chars: Vec<u32> = s.chars().map(u32::from).collect();
+            chars.resize(width, 0);
+            data.extend(chars.iter().flat_map(|c| c.to_le_bytes()));
+        }
+        let shape = format!("({},)", list.len());
+        entries.push((
+            format!("{name}.npy"),
+            npy(&format!("<U{width}"), &shape, &data),
+            0o644,
+        ));
+    }
+    ves_fmi_export::package::write_zip(&entries, out)
+        .map_err(|e| anyhow::anyhow!("writing {}: {e}", out.display()))
+}
+
+/// A MAT-file data element: type, byte count, data padded to 8 bytes.
+fn mat_element(ty: u32, data: &[u8]) -> Vec<u8> {
+    let mut b = Vec::with_capacity(8 + data.len() + 7);
+    b.extend_from_slice(&ty.to_le_bytes());
+    b.extend_from_slice(&u32::try_from(data.len()).unwrap_or(u32::MAX).to_le_bytes());
+    b.extend_from_slice(data);
+    b.resize(b.len().div_ceil(8) * 8, 0);
+    b
+}
+
+const MI_INT8: u32 = 1;
+const MI_UINT16: u32 = 4;
+const MI_INT32: u32 = 5;
+const MI_UINT32: u32 = 6;
+const MI_DOUBLE: u32 = 9;
+const MI_MATRIX: u32 = 14;
+const MX_CHAR: u32 = 4;
+const MX_DOUBLE: u32 = 6;
+
+/// A miMATRIX of class `class`, `rows`×`cols`, with the real part `part` (column-major).
+fn mat_matrix(name: &str, class: u32, rows: usize, cols: usize, part: Vec<u8>) -> Vec<u8> {
+    let mut body = Vec::new();
+    let flags: Vec<u8> = [class, 0]
+        .iter()
+        .flat_map(|x: &u32| x.to_le_bytes())
+        .collect();
+    body.extend(mat_element(MI_UINT32, &flags));
+    let dims: Vec<u8> = [rows, cols]
+        .iter()
+        .flat_map(|&d| i32::try_from(d).unwrap_or(i32::MAX).to_le_bytes())
+        .collect();
+    body.extend(mat_element(MI_INT32, &dims));
+    body.extend(mat_element(MI_INT8, name.as_bytes()));
+    body.extend(part);
+    mat_element(MI_MATRIX, &body)
+}
+
+fn write_mat(f: &LinearFile, out: &Path) -> Result<()> {
+    let mut b = Vec::new();
+    let mut text = format!(
+        "MATLAB 5.0 MAT-file, written by ves linearize ({}), linear model at t = {} s",
+        f.scenario, f.model.time
+    )
+    .into_bytes();
+    text.resize(116, b' ');
+    b.extend_from_slice(&text);
+    b.extend_from_slice(&[0u8; 8]); // no subsystem data
+    b.extend_from_slice(&0x0100u16.to_le_bytes());
+    b.extend_from_slice(b"IM");
+    for (name, r, c, v) in arrays(f) {
+        // Column-major.
+        let data: Vec<u8> = (0..c)
+            .flat_map(|j| (0..r).map(move |i| (i, j)))
+            .flat_map(|(i, j)| v[i * c + j].to_le_bytes())
+            .collect();
+        b.extend(mat_matrix(
+            name,
+            MX_DOUBLE,
+            r,
+            c,
+            mat_element(MI_DOUBLE, &data),
+        ));
+    }
+    for (name, list) in string_arrays(f) {
+        // A char matrix: one name per row, padded with spaces (column-major UTF-16).
+        let width = list
+            .iter()
+            .map(|s| s.encode_utf16().count())
+            .max()
+            .unwrap_or(1)
+            .max(1);
+        let rows: Vec<Vec<u16>> = list
+            .iter()
+            .map(|s| {
+                let mut u: Vec<u16> = s.encode_utf16().collect();
+                u.resize(width, u16::from(b' '));
+                u
+            })
+            .collect();
+        let data: Vec<u8> = (0..width)
+            .flat_map(|j| rows.iter().map(move |r| r[j]))
+            .flat_map(u16::to_le_bytes)
+            .collect();
+        b.extend(mat_matrix(
+            name,
+            MX_CHAR,
+            list.len(),
+            width,
+            mat_element(MI_UINT16, &data),
+        ));
+    }
+    std::fs::write(out, b).with_context(|| format!("writing {}", out.display()))
+}

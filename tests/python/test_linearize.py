@@ -1,0 +1,158 @@
+#!/usr/bin/env python3
+"""Linear models of the plant (run by tests/python/run.sh).
+
+Environment: VES_BIN (the `ves` binary), VES_EXACT_FMU (the scenario-exact VesEndoscope of
+fmu/endoscope/resources/motion_insertion.toml), VES_SCENARIO (that TOML file).
+
+1. `ves linearize SCENARIO --at 9` writes the same model as .json, .npz and .mat (read back
+   with json, numpy and scipy.io.loadmat: equal arrays and names).
+2. The Python helper scripts/ves_linear.py, through the FMU's model-exchange directional
+   derivatives, gives the same A, B, C, D as `ves linearize` (physics-core step probes) at
+   t = 3 s: within 1e-4 of each matrix's largest entry (two finite-difference schemes with
+   different steps on one model).
+3. The nonlinear co-simulation FMU's response to a 1 % insertion step at the operating
+   point (t = 9 s, in the bend; the inputs then held) is predicted by the linear model
+   within 5 % of the largest change of each output over 0.5 s.
+
+Prints the measured figures; exits non-zero if a check failed.
+"""
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+import scipy.io
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "scripts"))
+import ves_linear  # noqa: E402
+
+VES = os.environ["VES_BIN"]
+FMU = os.environ["VES_EXACT_FMU"]
+SCENARIO = os.environ["VES_SCENARIO"]
+AT = 9.0
+OUTPUTS = ["handle_force", "handle_torque", "tip_position[1]", "tip_position[2]"]
+INPUTS = ["insertion_depth", "roll_angle"]
+
+failures = []
+
+
+def check(cond, what):
+    print(("ok    " if cond else "FAIL  ") + what, flush=True)
+    if not cond:
+        failures.append(what)
+
+
+def ramp(t):
+    """motion_insertion.toml's insertion program."""
+    return {"insertion_depth": min(0.02 + 0.03 * t, 0.35), "roll_angle": 0.0}
+
+
+tmp = tempfile.mkdtemp(prefix="ves_linearize_")
+models = {}
+for ext in ("json", "npz", "mat"):
+    out = os.path.join(tmp, f"model.{ext}")
+    r = subprocess.run([VES, "linearize", SCENARIO, "--at", str(AT), "--inputs", ",".join(INPUTS),
+                        "--outputs", ",".join(OUTPUTS), "--out", out],
+                       capture_output=True, text=True)
+    check(r.returncode == 0, f"ves linearize --out model.{ext} ({r.stderr.strip()[:200]})")
+    if r.returncode != 0:
+        sys.exit(1)
+    models[ext] = out
+print(subprocess.run([VES, "linearize", SCENARIO, "--at", str(AT), "--out",
+                      os.path.join(tmp, "x.json")], capture_output=True, text=True).stdout)
+
+j = json.load(open(models["json"]))
+z = np.load(models["npz"])
+m = scipy.io.loadmat(models["mat"])
+lin = {k: np.array(j[k]) for k in "ABCD"}
+for k in "ABCD":
+    check(np.array_equal(z[k], lin[k]) and np.array_equal(m[k], lin[k]),
+          f"{k} equal in .json, .npz and .mat ({lin[k].shape})")
+check(list(z["outputs"]) == OUTPUTS and [s.strip() for s in m["outputs"]] == OUTPUTS
+      and [o["name"] for o in j["outputs"]] == OUTPUTS, "output names in all three files")
+check([i["unit"] for i in j["inputs"]] == ["m", "rad"], "input units from the FMU's table")
+check(float(z["dt"]) == j["dt"] == float(m["dt"][0, 0]) == 0.005, "dt = the internal step")
+
+# 2. The helper through the FMU's directional derivatives, at an operating point both runs
+# reach identically: before 3.6 s (the first wall contact, where co-simulation's energy guard
+# retries 16 steps that model exchange does not; from there on the two trajectories differ
+# by ~1e-5, and so do their models: printed at 9 s, not checked).
+def compare(at, checked):
+    out = os.path.join(tmp, f"at{at}.json")
+    subprocess.run([VES, "linearize", SCENARIO, "--at", str(at), "--inputs", ",".join(INPUTS),
+                    "--outputs", ",".join(OUTPUTS), "--out", out], check=True,
+                   capture_output=True)
+    ref = json.load(open(out))
+    py = ves_linear.linearize(FMU, at, INPUTS, OUTPUTS, drive=ramp)
+    y0_err = np.abs(py["y0"] - np.array([o["value"] for o in ref["outputs"]])).max()
+    print(f"      t = {at} s: operating outputs differ by {y0_err:.2e}")
+    for k in "ABCD":
+        r = np.array(ref[k])
+        scale, err = np.abs(r).max(), np.abs(py[k] - r).max()
+        print(f"      t = {at} s, {k}: largest |entry| {scale:.4e}, largest difference {err:.3e}")
+        if checked:
+            check(py[k].shape == r.shape and err <= 1e-4 * scale,
+                  f"t = {at} s, {k}: helper (FMU directional derivatives) == ves linearize")
+    if checked:
+        check(y0_err <= 1e-12, "same operating point")
+
+
+compare(3.0, True)
+compare(AT, False)
+
+# 3. The nonlinear FMU's response to a 1 % insertion step, the inputs then held.
+md = read_model_description(FMU)
+vr = {v.name: v.valueReference for v in md.modelVariables}
+unzipped = extract(FMU)
+h = j["dt"]
+
+
+def cs_run(offset):
+    s = FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
+                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName="step")
+    s.instantiate()
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    s.exitInitializationMode()
+    steps = int(round(AT / h))
+    for k in range(steps):
+        u = ramp((k + 1) * h)
+        s.setReal([vr["insertion_depth"]], [u["insertion_depth"]])
+        s.doStep(k * h, h)
+    u = ramp(steps * h)
+    s.setReal([vr["insertion_depth"]], [u["insertion_depth"] + offset])
+    ys = []
+    for k in range(int(round(0.5 / h))):
+        s.doStep((steps + k) * h, h)
+        ys.append(s.getReal([vr[o] for o in OUTPUTS]))
+    s.terminate()
+    s.freeInstance()
+    return np.array(ys)
+
+
+du = 0.01 * j["inputs"][0]["value"]
+dy = cs_run(du) - cs_run(0.0)
+x = np.zeros(lin["A"].shape[0])
+pred = []
+for _ in range(dy.shape[0]):
+    u = np.array([du, 0.0])
+    pred.append(lin["C"] @ x + lin["D"] @ u)
+    x = lin["A"] @ x + lin["B"] @ u
+pred = np.array(pred)
+for i, name in enumerate(OUTPUTS):
+    scale = np.abs(dy[:, i]).max()
+    if name == "handle_torque":
+        check(scale < 1e-9, f"{name}: no torque from an insertion step ({scale:.1e})")
+        continue
+    err = np.abs(dy[:, i] - pred[:, i]).max() / scale
+    check(err <= 0.05, f"{name}: FMU response to a 1 % step predicted within {100 * err:.2f} % "
+          f"of its largest change {scale:.4e}")
+
+if failures:
+    print(f"{len(failures)} check(s) failed")
+    sys.exit(1)
+print("all linearization checks passed")
