@@ -97,7 +97,9 @@
 //!   chooses; at rtol 1e-6 and h = 1 ms the handle force equals co-simulation's within 1 %
 //!   of its peak (tests/python/test_me_integrators.py);
 //! * fixed-step explicit Euler: steps **below 2h** (10 ms with the shipped 5 ms); at h the
-//!   run equals co-simulation; a step ≥ 2h is refused at its first
+//!   run equals co-simulation until co-simulation's energy guard retries a step (model
+//!   exchange has no retries: `motion_insertion.toml` retries 16 steps at 3.6–3.7 s, after
+//!   which the two differ by ~1e-5 in the outputs); a step ≥ 2h is refused at its first
 //!   `fmi2CompletedIntegratorStep` with `fmi2Discard` and a message naming the largest stable
 //!   step ([`me_guard::StepGuard`]), before any diverged state is returned;
 //! * other explicit methods: steps below about 2h (Heun) to 2.8h (RK4); they are not
