@@ -9,8 +9,10 @@
 //!     colon windows move: the program's pattern is rebuilt, counted as relayouts).
 //!
 //! Besides criterion's statistics, the bench prints a summary (median step time per
-//! configuration, ratio to 20 segments, active contacts) and the number of heap
-//! allocations made by 200 steps after warm-up (counting global allocator).
+//! configuration, ratio to 20 segments, active contacts), the number of heap
+//! allocations made by 200 steps after warm-up (counting global allocator), the spread of the
+//! moving insertion's step times (median, p99, max), and a size sweep of the curved scene
+//! from 10 to 200 segments with the fitted exponent of step time against segment count.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -109,7 +111,7 @@ fn deformable(segments: usize, elements: usize) -> Scenario {
 
 /// Median step time and relayouts of `steps` scripted steps of an insertion at `rate` [m/s]
 /// from the warmed state.
-fn moving_median(sc: &Scenario, rate: f64, steps: usize) -> (f64, u64, usize, u64) {
+fn moving_median(sc: &Scenario, rate: f64, steps: usize) -> (Quantiles, u64, usize, u64) {
     let mut sc = sc.clone();
     sc.drive.insertion = Schedule::Ramp {
         start: 0.8,
@@ -127,9 +129,8 @@ fn moving_median(sc: &Scenario, rate: f64, steps: usize) -> (f64, u64, usize, u6
             s.elapsed().as_secs_f64()
         })
         .collect();
-    t.sort_by(f64::total_cmp);
     (
-        t[steps / 2],
+        Quantiles::of(&mut t),
         sim.stats().relayouts - r0,
         sim.outputs().contact_count,
         sim.stats().energy_retries - e0,
@@ -145,6 +146,36 @@ fn warmed(sc: &Scenario, warm: usize) -> (Simulation, DriveInputs) {
     }
     let inputs = sim.inputs_at(sim.time());
     (sim, inputs)
+}
+
+/// Median, 99th percentile and largest of a set of step times [s].
+struct Quantiles {
+    median: f64,
+    p99: f64,
+    max: f64,
+}
+
+impl Quantiles {
+    fn of(t: &mut [f64]) -> Quantiles {
+        t.sort_by(f64::total_cmp);
+        let n = t.len();
+        Quantiles {
+            median: t[n / 2],
+            p99: t[((n as f64 * 0.99).ceil() as usize).min(n) - 1],
+            max: t[n - 1],
+        }
+    }
+}
+
+/// Least-squares slope of log(time) against log(segments).
+fn fitted_exponent(points: &[(f64, f64)]) -> f64 {
+    let xs: Vec<f64> = points.iter().map(|p| p.0.ln()).collect();
+    let ys: Vec<f64> = points.iter().map(|p| p.1.ln()).collect();
+    let n = xs.len() as f64;
+    let (mx, my) = (xs.iter().sum::<f64>() / n, ys.iter().sum::<f64>() / n);
+    let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
+    let sxx: f64 = xs.iter().map(|x| (x - mx).powi(2)).sum();
+    sxy / sxx
 }
 
 fn median_step_time(sim: &mut Simulation, inp: &DriveInputs, h: f64, n: usize) -> f64 {
@@ -239,8 +270,9 @@ fn bench(c: &mut Criterion) {
         sim_c.outputs().contact_count,
         sim_c.outputs().solver_iterations
     );
-    let (rm, _, rc, re) = moving_median(&curved(60), 0.03, 300);
-    let (dm, relayouts, dc, de) = moving_median(&sc_c, 0.03, 300);
+    let (rq, _, rc, re) = moving_median(&curved(60), 0.03, 300);
+    let (dq, relayouts, dc, de) = moving_median(&sc_c, 0.03, 300);
+    let (rm, dm) = (rq.median, dq.median);
     println!(
         "  60 segments, inserting at 3 cm/s, 300 steps: rigid {:8.1} us/step ({rc} contacts, \
          {re} energy retries), deformable {:8.1} us/step ({dc} contacts, {de} energy retries), \
@@ -248,6 +280,37 @@ fn bench(c: &mut Criterion) {
         rm * 1e6,
         dm * 1e6,
         dm / rm
+    );
+    for (what, q) in [("rigid", &rq), ("deformable", &dq)] {
+        println!(
+            "    {what:10} step-time spread: median {:8.1} us, p99 {:8.1} us ({:.2} x median), max {:8.1} us",
+            q.median * 1e6,
+            q.p99 * 1e6,
+            q.p99 / q.median,
+            q.max * 1e6
+        );
+    }
+
+    // Size sweep: the curved colon held at 0.8 m, 10 to 200 segments.
+    println!("\nsize sweep (curved colon, held insertion, median of 200 steps after 300):");
+    let mut points = Vec::new();
+    for n in [10usize, 20, 40, 80, 120, 160, 200] {
+        let sc = curved(n);
+        let (mut sim, inp) = warmed(&sc, 300);
+        let m = median_step_time(&mut sim, &inp, sc.internal_step, 200);
+        println!(
+            "  {n:4} segments: {:9.1} us/step, {:4} active contacts, {:.0} IPM iterations",
+            m * 1e6,
+            sim.outputs().contact_count,
+            sim.outputs().solver_iterations
+        );
+        if n >= 20 {
+            points.push((n as f64, m));
+        }
+    }
+    println!(
+        "  fitted exponent of step time against segment count, 20..200: {:.3} (1 = linear)",
+        fitted_exponent(&points)
     );
 }
 
