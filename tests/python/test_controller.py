@@ -4,11 +4,12 @@
 Environment: VES_BIN (the `ves` binary), VES_FMU_DIR (where `ves fmu build` writes, with
 VesRigSystem.ssp), optional VES_CONTROLLER_OUT (metrics CSV and figure; default
 <VES_FMU_DIR>/../controller), VES_LINEAR_MODEL (a `ves linearize --out model.json` model of
-the force-driven endoscope, thrust_force -> insertion_depth_actual, for the outer-loop margin),
-VES_SSP_STOP (default 6 s).
+the force-driven endoscope, thrust_force -> insertion_depth_actual; default: `ves linearize
+--case fig12 --at 2`, the system's endoscope), VES_SSP_STOP (default 6 s).
 
 1. design: PyAdmittance's PID gains with the Python Control Systems Library on the linear rig
-   model (tests/python/controller/design.py), checked to meet the margin targets;
+   model and the loop through the endoscope's linear model (tests/python/controller/design.py),
+   checked to meet the margin targets;
 2. package: pythonfmu builds PyAdmittance.fmu (the gains as a resource);
 3. the controller slot: copies of it lacking `motor_voltage[2]` and with `model_depth` a
    parameter are refused by `ves fmu build --controller`, naming the variable (and expected /
@@ -47,6 +48,7 @@ OUT = os.environ.get("VES_CONTROLLER_OUT", os.path.join(os.path.dirname(DIR), "c
 STOP = float(os.environ.get("VES_SSP_STOP", "6"))
 H = 1e-3
 RIG_TOML = os.path.join(ROOT, "device-bridge", "rig.toml")
+LINEARIZE_AT = 2.0  # s: the Fig. 12 scope pushed with 1 N, sliding in the rectum
 
 failures = []
 
@@ -85,25 +87,41 @@ os.makedirs(OUT, exist_ok=True)
 work = tempfile.mkdtemp(prefix="ves-controller-")
 
 # ---- 1. design ----
-(gains, rc), t_design = timed(design.design, RIG_TOML, H, os.path.join(work, "gains.json"))
+# The endoscope of the system is VesEndoscope at its defaults: the Fig. 12 case, force-driven.
+# Its linear model (thrust_force -> insertion_depth_actual) at an operating point of that run,
+# unless one is given.
+model_path = os.environ.get("VES_LINEAR_MODEL")
+if not model_path:
+    model_path = os.path.join(work, "model.json")
+    q, t_lin = timed(subprocess.run, [VES, "linearize", "--case", "fig12", "--at", str(LINEARIZE_AT), "--inputs",
+                                      "thrust_force", "--outputs", "insertion_depth_actual", "--out", model_path],
+                     capture_output=True, text=True, timeout=600)
+    print("  " + q.stdout.strip().replace("\n", "\n  "))
+    check(q.returncode == 0, f"ves linearize --case fig12 --at {LINEARIZE_AT} --inputs thrust_force "
+                             f"--outputs insertion_depth_actual ({t_lin:.1f} s)")
+    if q.returncode != 0:
+        print(q.stderr[-2000:])
+        sys.exit(1)
+(gains, rc, outer_loop), t_design = timed(design.design, RIG_TOML, H, os.path.join(work, "gains.json"), model_path)
+print(f"  endoscope admittance at 0.05 Hz: {abs(outer_loop.dc_admittance):.4g} m/N "
+      f"({os.path.basename(model_path)}, {outer_loop.meta['n_states']} states, dt {outer_loop.meta['dt']} s)")
 for axis in ["insertion", "roll"]:
     g, mg = gains[axis], gains[axis]["margins"]
     print(f"  design {axis}: kp {g['kp']:.6g}, ki {g['ki']:.6g}, kd {g['kd']:.6g}; gain margin "
-          f"{mg['gm_db']:.2f} dB, phase margin {mg['pm_deg']:.1f} deg, crossover {mg['fc_hz']:.1f} Hz")
-    check(mg["pm_deg"] >= design.PM_TARGET and mg["gm_db"] >= design.GM_TARGET,
-          f"design {axis}: PM >= {design.PM_TARGET} deg and GM >= {design.GM_TARGET} dB ({t_design:.1f} s)")
+          f"{mg['gm_db']:.2f} dB, phase margin {mg['pm_deg']:.1f} deg, crossover {mg['fc_hz']:.1f} Hz"
+          + (f"; outer loop: {mg['outer_gm_db']:.2f} dB, {mg['outer_pm_deg']:.1f} deg, {mg['outer_fc_hz']:.2f} Hz"
+             if "outer_pm_deg" in mg else ""))
+    check(mg["pm_deg"] >= design.PM_TARGET and mg["gm_db"] >= design.GM_TARGET
+          and (axis != "insertion" or (mg["outer_pm_deg"] >= design.PM_TARGET and mg["outer_gm_db"] >= design.GM_TARGET)),
+          f"design {axis}: PM >= {design.PM_TARGET} deg and GM >= {design.GM_TARGET} dB"
+          + (" on the position loop and the outer loop" if axis == "insertion" else "") + f" ({t_design:.1f} s)")
 ves_margins = [design.margins(rc, a, rc["ves_gains"][a], H) for a in (0, 1)]
-print(f"  VesController insertion loop (rig.toml gains): gain margin {ves_margins[0][0]:.2f} dB, phase margin "
-      f"{ves_margins[0][1]:.1f} deg, crossover {ves_margins[0][2]:.1f} Hz")
-outer = {}
-model_path = os.environ.get("VES_LINEAR_MODEL")
-if model_path:
-    for name, g in [("PyAdmittance", gains["insertion"]), ("VesController", rc["ves_gains"][0])]:
-        outer[name] = design.outer_loop_margins(rc, g, H, model_path)
-        print(f"  outer loop with the endoscope's linear model, {name}: gain margin {outer[name][0]:.2f} dB, "
-              f"phase margin {outer[name][1]:.1f} deg, crossover {outer[name][2]:.2f} Hz")
-else:
-    print("  outer-loop margin with the endoscope's linear model: n/a (VES_LINEAR_MODEL not given)")
+ves_outer = outer_loop.margins(design.loop_response(rc, 0, rc["ves_gains"][0], H))
+print(f"  VesController insertion (rig.toml gains): gain margin {ves_margins[0][0]:.2f} dB, phase margin "
+      f"{ves_margins[0][1]:.1f} deg, crossover {ves_margins[0][2]:.1f} Hz; outer loop {ves_outer[0]:.2f} dB, "
+      f"{ves_outer[1]:.1f} deg, {ves_outer[2]:.2f} Hz")
+mg = gains["insertion"]["margins"]
+outer = {"PyAdmittance": (mg["outer_gm_db"], mg["outer_pm_deg"], mg["outer_fc_hz"]), "VesController": ves_outer}
 
 # ---- 2. package with pythonfmu ----
 pythonfmu = os.path.join(os.path.dirname(sys.executable), "pythonfmu")

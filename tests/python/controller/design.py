@@ -20,10 +20,10 @@ a grid over (kp, kd), with ki = kp * omega_i, with the highest kp (servo stiffne
 those with a phase margin of at least `PM_TARGET` and a gain margin of at least `GM_TARGET`
 (control's stability_margins on the loop's frequency response).
 
-The endoscope: with the linear model of `ves linearize` (thrust_force -> insertion_depth_actual
-of the force-driven endoscope, `--out model.json`), `outer_loop_margins` evaluates the outer
-loop the hand closes through the rig, the controller and the endoscope's admittance. Without
-one (the lead's `ves linearize` has not landed on this branch), it is reported as n/a.
+The endoscope enters through its linear model from `ves linearize` (thrust_force ->
+insertion_depth_actual of the force-driven endoscope, `--out model.json`): `OuterLoop` is the
+loop the hand closes through its grip, the controller, the endoscope's admittance and the
+position loop, and the insertion gains must meet the same margins on it.
 """
 import json
 import math
@@ -102,7 +102,9 @@ def pid(g, h, f_hz):
 
 
 def _margins(L_frd):
-    gm, pm, _, wc = control.stability_margins(L_frd)[:4]
+    """(gain margin dB, phase margin deg, gain-crossover frequency Hz) of a loop's frequency
+    response (control.stability_margins returns gm, pm, sm, w_pc, w_gc, w_ms)."""
+    gm, pm, _, _, wc = control.stability_margins(L_frd)[:5]
     gm_db = 20 * math.log10(gm) if np.isfinite(gm) and gm > 0 else float("inf")
     return gm_db, float(pm), float(wc) / (2 * math.pi)
 
@@ -117,22 +119,27 @@ def loop(rc, axis, g, h):
     return pid(g, h, rc["velocity_filter_hz"]) * plant(rc, axis, h)
 
 
+def loop_response(rc, axis, g, h, plant_resp=None):
+    """Frequency response of the position loop with gains g on freqs(h)."""
+    z = np.exp(2j * math.pi * freqs(h) * h)
+    if plant_resp is None:
+        plant_resp = plant(rc, axis, h)(z)
+    return pid(g, h, rc["velocity_filter_hz"])(z) * plant_resp
+
+
 def margins(rc, axis, g, h, plant_resp=None):
     """(gain margin dB, phase margin deg, crossover Hz) of the position loop with gains g,
     from its frequency response (control.frd) on freqs(h) (400 points: the margins agree with
     a 3000-point grid to 1e-6)."""
-    w = 2 * math.pi * freqs(h)
-    z = np.exp(1j * w * h)
-    if plant_resp is None:
-        plant_resp = plant(rc, axis, h)(z)
-    return _margins(control.frd(pid(g, h, rc["velocity_filter_hz"])(z) * plant_resp, w))
+    return _margins(control.frd(loop_response(rc, axis, g, h, plant_resp), 2 * math.pi * freqs(h)))
 
 
-def design_axis(rc, axis, h, omega_i=2 * math.pi * 2.0):
+def design_axis(rc, axis, h, outer=None, omega_i=2 * math.pi * 2.0):
     """The stiffest position loop that meets the margins: a grid over (kp, kd) with
-    ki = kp * omega_i; of the gains with PM >= PM_TARGET and GM >= GM_TARGET, the one with the
-    highest kp (the servo stiffness that holds the scope at the model's position against the
-    hand's grip)."""
+    ki = kp * omega_i; of the gains with PM >= PM_TARGET and GM >= GM_TARGET — and, with
+    `outer` (an OuterLoop), the same margins on the outer loop through the endoscope's linear
+    model — the one with the highest kp (the servo stiffness that holds the scope at the
+    model's position against the hand's grip)."""
     k_hand, _ = rc["hand"][axis]
     m = rc["mass"][axis]
     pr = plant(rc, axis, h)(np.exp(2j * math.pi * freqs(h) * h))
@@ -141,12 +148,20 @@ def design_axis(rc, axis, h, omega_i=2 * math.pi * 2.0):
         w0 = math.sqrt(kp / m)
         for kd in np.geomspace(0.2 * m * w0, 4 * m * w0, 12):
             g = dict(kp=float(kp), ki=float(kp * omega_i), kd=float(kd))
-            gm, pm, fc = margins(rc, axis, g, h, pr)
-            if pm >= PM_TARGET and gm >= GM_TARGET and np.isfinite(fc):
-                if best is None or kp > best[0]["kp"]:
-                    best = (g, dict(gm_db=gm, pm_deg=pm, fc_hz=fc))
+            lr = loop_response(rc, axis, g, h, pr)
+            gm, pm, fc = _margins(control.frd(lr, 2 * math.pi * freqs(h)))
+            ok = pm >= PM_TARGET and gm >= GM_TARGET and np.isfinite(fc)
+            if ok and (best is None or kp > best[0]["kp"]):
+                mg = dict(gm_db=gm, pm_deg=pm, fc_hz=fc)
+                if outer is not None:
+                    ogm, opm, ofc = outer.margins(lr)
+                    if not (opm >= PM_TARGET and ogm >= GM_TARGET):
+                        continue
+                    mg.update(outer_gm_db=ogm, outer_pm_deg=opm, outer_fc_hz=ofc)
+                best = (g, mg)
     if best is None:
-        raise RuntimeError(f"no gains meet PM >= {PM_TARGET} deg and GM >= {GM_TARGET} dB on axis {axis}")
+        raise RuntimeError(f"no gains meet PM >= {PM_TARGET} deg and GM >= {GM_TARGET} dB on axis {axis}"
+                           + (" (inner and outer loop)" if outer is not None else ""))
     return best
 
 
@@ -161,30 +176,44 @@ def load_linear_model(path):
     return ss, [i["name"] for i in m["inputs"]], [o["name"] for o in m["outputs"]], m
 
 
-def outer_loop_margins(rc, g, h, model_path):
-    """Outer loop of model mode: a hand position deviation makes a grip force (k + b s), the
-    controller passes it to the endoscope, whose depth response (its linear model
-    thrust_force -> insertion_depth_actual) the inner loop T(z) renders, which moves the scope
-    against the grip. Returns (gain margin dB, phase margin deg, crossover Hz) of
-    L = (k + b s) Y_e T, evaluated on a frequency grid below the model's Nyquist rate."""
-    ss, ins, outs, _ = load_linear_model(model_path)
-    if "thrust_force" not in ins or "insertion_depth_actual" not in outs:
-        raise ValueError(f"{model_path}: needs input thrust_force and output insertion_depth_actual "
-                         f"(has inputs {ins}, outputs {outs})")
-    ye = ss[outs.index("insertion_depth_actual"), ins.index("thrust_force")]
-    k, b = rc["hand"][0]
-    T = control.feedback(loop(rc, 0, g, h), 1)
-    w = 2 * math.pi * freqs(max(h, ss.dt))
-    resp = (k + 1j * w * b) * ye(np.exp(1j * w * ss.dt)) * T(np.exp(1j * w * h))
-    return _margins(control.frd(resp, w))
+class OuterLoop:
+    """Outer loop of model mode, on the insertion axis: a deviation of the scope from the hand
+    makes a grip force (k + b s, rig.toml [hand]), the controller passes it to the endoscope,
+    whose depth responds through its linear model Y_e (thrust_force -> insertion_depth_actual
+    of the force-driven endoscope, from `ves linearize`), the position loop renders that depth
+    (T = L / (1 + L)) and the scope moves against the grip: L_o = (k + b s) Y_e T, negative
+    feedback. Evaluated on freqs(h) below the model's Nyquist rate."""
+
+    def __init__(self, rc, h, model_path):
+        ss, ins, outs, self.meta = load_linear_model(model_path)
+        if "thrust_force" not in ins or "insertion_depth_actual" not in outs:
+            raise ValueError(f"{model_path}: needs input thrust_force and output insertion_depth_actual "
+                             f"(has inputs {ins}, outputs {outs})")
+        ye = ss[outs.index("insertion_depth_actual"), ins.index("thrust_force")]
+        f = freqs(h)
+        self.sel = f < 0.499 / ss.dt
+        w = 2 * math.pi * f[self.sel]
+        k, b = rc["hand"][0]
+        self.w = w
+        self.grip_ye = (k + 1j * w * b) * ye(np.exp(1j * w * ss.dt))
+        self.dc_admittance = complex(ye(np.exp(1j * 2 * math.pi * 0.05 * ss.dt)))
+
+    def margins(self, loop_resp):
+        """(gain margin dB, phase margin deg, crossover Hz) of L_o for the position loop's
+        frequency response `loop_resp` (on freqs(h))."""
+        lr = loop_resp[self.sel]
+        return _margins(control.frd(self.grip_ye * lr / (1 + lr), self.w))
 
 
-def design(rig_toml, h, out_json):
-    """Design both axes, write gains.json (the FMU's resource) and return it."""
+def design(rig_toml, h, out_json, model_path=None):
+    """Design both axes (the insertion axis also on the outer loop with the endoscope's linear
+    model, when given), write gains.json (the FMU's resource) and return it with the rig
+    constants and the OuterLoop (or None)."""
     rc = rig_constants(rig_toml)
+    outer = OuterLoop(rc, h, model_path) if model_path else None
     res = {"step": h}
     for axis, name in enumerate(["insertion", "roll"]):
-        g, mg = design_axis(rc, axis, h)
+        g, mg = design_axis(rc, axis, h, outer if axis == 0 else None)
         res[name] = dict(g, integral_limit=rc["cfg"]["servo"]["integral_limit_n" if axis == 0 else "integral_limit_nm"],
                          output_limit=rc["output_limit"][axis], error_limit=rc["error_limit"][axis],
                          velocity_filter_hz=rc["velocity_filter_hz"], margins=mg)
@@ -195,4 +224,4 @@ def design(rig_toml, h, out_json):
                                         "max_voltage_v"]} for m in rc["motors"]]
     with open(out_json, "w") as f:
         json.dump(res, f, indent=1)
-    return res, rc
+    return res, rc, outer
