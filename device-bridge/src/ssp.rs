@@ -949,10 +949,9 @@ fn write_system(
     let mut mds = Descriptions::new();
     let mut files = Vec::new();
     for (el, id) in COMPONENTS {
-        let (p, md) = match (el, controller.take()) {
-            ("Controller", Some((p, md))) => (p.to_path_buf(), md),
-            (_, c) => {
-                controller = c;
+        let (p, md) = match controller.take_if(|_| el == "Controller") {
+            Some((p, md)) => (p.to_path_buf(), md),
+            None => {
                 let p = fmu_dir.join(format!("{id}.fmu"));
                 let md = read_model_description(&p)?;
                 (p, md)
