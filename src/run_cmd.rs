@@ -142,26 +142,16 @@ pub fn run(
     let every = scenario.output.every as u64;
     let wall = Instant::now();
     let o = runner.sim.outputs();
-    let mut inp = runner.sim.inputs_at(o.time);
-    if runner.expert().is_some() {
-        inp.insertion_depth = runner.sim.insertion_depth();
-    }
-    let mut stats = RunStats::new(scenario.drive.mode, o, &inp);
+    let (mut stats, inp) = RunStats::start(&runner);
     let mut recorder = png.as_ref().map(|_| Recorder::new(&runner.sim, total));
     if let Some(r) = recorder.as_mut() {
         r.record(0, o, o.metrics.tip_arc, &inp, false);
     }
     csv.row(o)?;
     while !runner.done() {
-        let next = runner.summary().steps + 1;
-        runner
-            .step()
-            .with_context(|| format!("step {next} failed"))?;
+        let inp = stats.step(&mut runner)?;
         let steps = runner.summary().steps;
         let out = runner.sim.outputs();
-        // The inputs the step used (a scripted expert's, or the schedules').
-        let inp = runner.sim.state().drive;
-        stats.record(out, &inp);
         if let Some(r) = recorder.as_mut() {
             r.record(steps, out, out.metrics.tip_arc, &inp, runner.done());
         }

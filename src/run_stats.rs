@@ -15,9 +15,10 @@
 
 use std::io::Write;
 
+use anyhow::{Context, Result};
 use ves_physics::colon::Tube;
 use ves_physics::metrics::{LoopState, MetricsSummary};
-use ves_physics::{DriveInputs, DriveMode, StepOutputs};
+use ves_physics::{DriveInputs, DriveMode, Runner, StepOutputs};
 
 /// A running peak: the value of largest magnitude (or largest value) and when it occurred.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -182,6 +183,32 @@ impl RunStats {
         };
         s.add_inputs(inp);
         s
+    }
+
+    /// Starts the statistics of `runner`'s run at its initial state; also returns the drive
+    /// inputs at t = 0 (the schedules', with a scripted expert's starting depth).
+    #[must_use]
+    pub fn start(runner: &Runner) -> (RunStats, DriveInputs) {
+        let o = runner.sim.outputs();
+        let mut inp = runner.sim.inputs_at(o.time);
+        if runner.expert().is_some() {
+            inp.insertion_depth = runner.sim.insertion_depth();
+        }
+        let mode = runner.sim.scenario().drive.mode;
+        (RunStats::new(mode, o, &inp), inp)
+    }
+
+    /// Takes `runner`'s next step and records it (the statistics only read the run; the
+    /// runner's drive program decides the step). Returns the drive inputs the step used (a
+    /// scripted expert's, or the schedules').
+    pub fn step(&mut self, runner: &mut Runner) -> Result<DriveInputs> {
+        let next = runner.summary().steps + 1;
+        runner
+            .step()
+            .with_context(|| format!("step {next} failed"))?;
+        let inp = runner.sim.state().drive;
+        self.record(runner.sim.outputs(), &inp);
+        Ok(inp)
     }
 
     fn add_inputs(&mut self, inp: &DriveInputs) {
