@@ -3,7 +3,8 @@
 //! A thin binary over the library crates: `ves run` drives the physics core
 //! (`ves-physics`) through a scenario, writes CSV and a plot (drawn with the validation
 //! report's plotting code, `ves-validation`), summarizes what happened physically, and
-//! streams the run to the monitor with `--live`; `ves view` serves the monitor (`ves-viewer`).
+//! streams the run to the monitor with `--live`; `ves view` serves the monitor (`ves-viewer`);
+//! `ves sweep` runs a grid or Latin hypercube of scenarios on all cores into one CSV.
 
 mod anatomy_cmd;
 mod bridge_cmd;
@@ -14,6 +15,8 @@ mod rig_cmd;
 mod run_cmd;
 mod run_plot;
 mod run_stats;
+mod sweep;
+mod sweep_cmd;
 mod validate_cmd;
 mod view_cmd;
 
@@ -59,6 +62,10 @@ enum Command {
         #[arg(long, value_name = "FACTOR")]
         pace: Option<f64>,
     },
+    /// Parameter sweep: run a grid or Latin hypercube over scenario fields (SPEC, a TOML file;
+    /// see README "Parameter sweeps") on all cores, one CSV row per sample with its inputs and
+    /// outputs, appended as samples finish and sorted at the end; resumable.
+    Sweep(sweep_cmd::Args),
     /// The monitor: serve a local web page with the 3D outside view, the endoscopic view and
     /// gauges, replaying a run CSV (`ves run --out`) or showing live streams.
     View {
@@ -224,6 +231,7 @@ fn main() -> std::process::ExitCode {
             live.as_deref(),
             pace,
         ),
+        Command::Sweep(args) => sweep_cmd::run(args),
         Command::View {
             run,
             live,
