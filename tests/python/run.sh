@@ -7,7 +7,9 @@
 #      test_me_integrators.py (explicit-Euler importer at 1 ms .. 0.1 s, CVode vs CS) and
 #      test_importers.py (fmu-manipulation-toolbox's checker, ecospy vs fmpy on each FMU and
 #      on VesRigSystem.ssp, a scenario-exact FMU) and test_anatomy_vtk.py (`ves anatomy import`
-#      on centrelines written by VTK's vtkXMLPolyDataWriter in every encoding).
+#      on centrelines written by VTK's vtkXMLPolyDataWriter in every encoding) and
+#      test_sweep_dask.py (scripts/sweep_dask.py: the example sweep in the FMU on a Dask
+#      LocalCluster of 2 worker processes == sequential == `ves sweep`).
 # Uses $CARGO and $CARGO_TARGET_DIR when set.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -21,6 +23,7 @@ venv="${VES_VENV:-$root/.venv}"
 fmu="$target/fmu/VesEndoscope.fmu"
 CARGO_TARGET_DIR="$target" "$target/release/ves" fmu build --out "$fmu"
 VES_FMU="$fmu" VES_BIN="$target/release/ves" "$venv/bin/python" "$root/tests/python/test_fmu.py"
+VES_FMU="$fmu" VES_BIN="$target/release/ves" "$venv/bin/python" "$root/tests/python/test_sweep_dask.py"
 CARGO_TARGET_DIR="$target" VES_BIN="$target/release/ves" "$venv/bin/python" "$root/tests/python/test_rig_fmus.py"
 CARGO_TARGET_DIR="$target" "$target/release/ves" fmu build >/dev/null && VES_SSP="$target/fmu/VesRigSystem.ssp" VES_BIN="$target/release/ves" "$venv/bin/python" "$root/tests/python/test_ssp.py"
 VES_FMU="$fmu" "$venv/bin/python" "$root/tests/python/test_me_integrators.py"
