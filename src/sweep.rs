@@ -882,6 +882,10 @@ values = [0.3]
             // A sample the scenario's validation refuses: named with its values.
             (grid("contact.mu_kinetic", "values = [0.1, 0.4]"), vec!["sample 1 (contact.mu_kinetic = 0.4)", "mu_kinetic"]),
             (grid("gravity[2]", "range = [-1.0, 1.0]\nlevels = 1"), vec!["invalid value for `levels`: 1"]),
+            (grid("gravity[2]", "range = [-1.0, 1.0]").replace(", levels = 2", ""), vec!["a `range` in a grid needs `levels`"]),
+            (grid("gravity[2]", "range = [1.0, -1.0]"), vec!["expected finite min < max"]),
+            (grid("gravity[2]", "values = [1.0]\nrange = [0.0, 1.0]"), vec!["exactly one of `values` or `range`"]),
+            (grid("gravity[2]", "values = [1.0]").replace("case = \"fig12\"\n", ""), vec!["exactly one of `case`"]),
             ("case = \"fig12\"\ndesign = { kind = \"lhs\", samples = 3 }\n[[parameter]]\npath = \"contact.mu_static\"\nrange = [0.1, 0.3]\n".to_owned(), vec!["needs `design.seed`"]),
             (lhs_outputs, vec!["invalid value for `outputs`: \"peak_force\"", "arc_reached"]),
             (LHS.replace("duration = 1.0", "duration = -1.0"), vec!["`duration` override", "duration"]),

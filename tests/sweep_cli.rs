@@ -223,11 +223,17 @@ fn a_sample_equals_ves_run_of_its_scenario() {
 
 #[test]
 fn a_failing_run_is_a_row_with_its_error_and_a_bad_spec_names_the_path() {
+    // The base as a file beside the spec (the embedded Fig. 12 case written out).
     let spec = tmp("failing.toml");
+    std::fs::write(
+        spec.with_file_name("fig12_base.toml"),
+        ves_physics::scenario::FIG12_SCENARIO_TOML,
+    )
+    .unwrap();
     std::fs::write(
         &spec,
         r#"
-case = "fig12"
+scenario = "fig12_base.toml"
 duration = 0.5
 design = { kind = "grid" }
 [[parameter]]
