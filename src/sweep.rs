@@ -10,7 +10,8 @@
 //!
 //! Paths address the base scenario as written out in full ([`Scenario::to_toml_string`]:
 //! defaults included), keys separated by dots and array entries by `[i]`, e.g.
-//! `contact.mu_static`, `drive.thrust.value`, `colon.body.tethers[0].stiffness`, `gravity[2]`.
+//! `contact.mu_static`, `drive.thrust.value`, `colon.body.tethers[0].stiffness_per_length`,
+//! `gravity[2]`.
 //! A value replaces one of the same type (an integer may replace a float); a field the base
 //! leaves at its unwritten default may be named too, its table's schema then checks the name.
 //!
@@ -496,7 +497,7 @@ fn missing(name: &str, at: &str, k: &Key, v: &Value) -> anyhow::Error {
 /// `a.b[2].c` → fields a, b, entry 2, field c.
 fn parse_path(path: &str) -> Result<Vec<Key>> {
     let bad = |why: &str| {
-        anyhow!("parameter path {path:?}: {why} (expected e.g. `contact.mu_static` or `colon.body.tethers[0].stiffness`)")
+        anyhow!("parameter path {path:?}: {why} (expected e.g. `contact.mu_static` or `colon.body.tethers[0].stiffness_per_length`)")
     };
     let mut keys = Vec::new();
     for part in path.split('.') {
