@@ -8,8 +8,10 @@
 #      test_importers.py (fmu-manipulation-toolbox's checker, ecospy vs fmpy on each FMU and
 #      on VesRigSystem.ssp, a scenario-exact FMU), test_linearize.py (`ves linearize` files,
 #      scripts/ves_linear.py over the FMU's directional derivatives, the FMU's step response
-#      against the linear model) and test_anatomy_vtk.py (`ves anatomy import`
-#      on centrelines written by VTK's vtkXMLPolyDataWriter in every encoding).
+#      against the linear model), test_anatomy_vtk.py (`ves anatomy import` on centrelines
+#      written by VTK's vtkXMLPolyDataWriter in every encoding) and test_sweep_dask.py
+#      (scripts/sweep_dask.py: the example sweep in the FMU on a Dask LocalCluster of 2
+#      worker processes == sequential == `ves sweep`).
 # Uses $CARGO and $CARGO_TARGET_DIR when set.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -23,6 +25,7 @@ venv="${VES_VENV:-$root/.venv}"
 fmu="$target/fmu/VesEndoscope.fmu"
 CARGO_TARGET_DIR="$target" "$target/release/ves" fmu build --out "$fmu"
 VES_FMU="$fmu" VES_BIN="$target/release/ves" "$venv/bin/python" "$root/tests/python/test_fmu.py"
+VES_FMU="$fmu" VES_BIN="$target/release/ves" "$venv/bin/python" "$root/tests/python/test_sweep_dask.py"
 CARGO_TARGET_DIR="$target" VES_BIN="$target/release/ves" "$venv/bin/python" "$root/tests/python/test_rig_fmus.py"
 CARGO_TARGET_DIR="$target" "$target/release/ves" fmu build >/dev/null && VES_SSP="$target/fmu/VesRigSystem.ssp" VES_BIN="$target/release/ves" "$venv/bin/python" "$root/tests/python/test_ssp.py"
 VES_FMU="$fmu" "$venv/bin/python" "$root/tests/python/test_me_integrators.py"
