@@ -148,8 +148,12 @@ pub fn run(
         r.record(0, o, o.metrics.tip_arc, &inp, false);
     }
     csv.row(o)?;
+    // Wall time of every step (the spread a real-time user cares about: median and p99).
+    let mut step_times: Vec<f64> = Vec::with_capacity(total as usize);
     while !runner.done() {
+        let t_step = Instant::now();
         let inp = stats.step(&mut runner)?;
+        step_times.push(t_step.elapsed().as_secs_f64());
         let steps = runner.summary().steps;
         let out = runner.sim.outputs();
         if let Some(r) = recorder.as_mut() {
@@ -237,6 +241,23 @@ pub fn run(
         elapsed,
         s.sim_time / elapsed.max(1e-9)
     )?;
+    if !step_times.is_empty() {
+        step_times.sort_by(f64::total_cmp);
+        let n = step_times.len();
+        let (median, p99, max) = (
+            step_times[n / 2],
+            step_times[((n as f64 * 0.99).ceil() as usize).clamp(1, n) - 1],
+            step_times[n - 1],
+        );
+        writeln!(
+            o,
+            "step time     median {:.3} ms, p99 {:.3} ms ({:.2} x median), max {:.3} ms",
+            median * 1e3,
+            p99 * 1e3,
+            p99 / median.max(1e-12),
+            max * 1e3
+        )?;
+    }
     writeln!(o, "results       {}", out.display())?;
     if let Some(png) = &png {
         writeln!(o, "plot          {}", png.display())?;
