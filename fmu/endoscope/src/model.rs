@@ -292,15 +292,13 @@ pub struct Endoscope {
     live: LiveLink,
 }
 
+/// The inputs in value-reference order ([`DriveInputs::NAMES`]).
 fn to_drive(u: &[f64; 6]) -> DriveInputs {
-    DriveInputs {
-        insertion_depth: u[0],
-        roll_angle: u[1],
-        thrust_force: u[2],
-        twist_torque: u[3],
-        angulation_ud: u[4],
-        angulation_lr: u[5],
+    let mut d = DriveInputs::default();
+    for (k, v) in u.iter().enumerate() {
+        d.set(k, *v);
     }
+    d
 }
 
 /// Resolves the `scenario` parameter to a file: absolute paths as given, anything else

@@ -467,14 +467,9 @@ fn real_param(
     Access::Real(Box::new(move |m| Ok(get(m))), Some(Box::new(set)))
 }
 
-const INPUT_NAMES: [&str; 6] = [
-    "insertion_depth",
-    "roll_angle",
-    "thrust_force",
-    "twist_torque",
-    "tip_angulation_ud",
-    "tip_angulation_lr",
-];
+/// The six drive inputs, named and ordered as the physics core's (value references follow
+/// this order).
+const INPUT_NAMES: [&str; 6] = ves_physics::DriveInputs::NAMES;
 
 /// Names of the inputs, in value-reference order.
 pub fn input_names() -> [&'static str; 6] {

@@ -14,39 +14,16 @@
 //! moving insertion's step times (median, p99, max), and a size sweep of the curved scene
 //! from 10 to 200 segments with the fitted exponent of step time against segment count.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::Ordering;
 use std::time::Instant;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use ves_physics::scenario::{AnchorSpec, CentrelineSpec, ColonBodySpec, RadiusSpec, TetherSpec};
 use ves_physics::{DriveInputs, DriveMode, Scenario, Schedule, Simulation};
 
-struct Counting;
-static COUNT: AtomicU64 = AtomicU64::new(0);
-static ON: AtomicBool = AtomicBool::new(false);
-
-// SAFETY: forwards to the system allocator; only counts.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        if ON.load(Ordering::Relaxed) {
-            COUNT.fetch_add(1, Ordering::Relaxed);
-        }
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        if ON.load(Ordering::Relaxed) {
-            COUNT.fetch_add(1, Ordering::Relaxed);
-        }
-        unsafe { System.realloc(p, l, n) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+#[path = "../tests/support/counting.rs"]
+mod counting;
+use counting::{COUNT, ON};
 
 /// The curved-colon benchmark scenario with `segments` segments.
 fn curved(segments: usize) -> Scenario {

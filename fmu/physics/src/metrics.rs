@@ -1011,8 +1011,13 @@ mod tests {
 
     /// A straight tube along x from the anus (x = 0), `len` long.
     fn straight_tube(len: f64) -> Tube {
+        tube(CentrelineSpec::Straight { length: len })
+    }
+
+    /// A tube of 2 cm lumen radius along `centreline`.
+    fn tube(centreline: CentrelineSpec) -> Tube {
         let spec = ColonSpec {
-            centreline: CentrelineSpec::Straight { length: len },
+            centreline,
             radius: RadiusSpec::Constant { value: 0.02 },
             cap: true,
             guide_clearance: 5e-4,
@@ -1217,17 +1222,7 @@ mod tests {
                 ]
             })
             .collect();
-        let spec = ColonSpec {
-            centreline: CentrelineSpec::Polyline { points },
-            radius: RadiusSpec::Constant { value: 0.02 },
-            cap: true,
-            guide_clearance: 5e-4,
-            funnel_length: 0.02,
-            sample_spacing: 1e-3,
-            body: None,
-            segments: Vec::new(),
-        };
-        let tube = Tube::new(&spec, 0.006, 2.0);
+        let tube = tube(CentrelineSpec::Polyline { points });
         let (nodes, depth) = n_shape(0.1, 0.05, 0.3, 0.4, 0.3, 0.01);
         let rest = chords(&nodes);
         let total: f64 = rest.iter().sum();
