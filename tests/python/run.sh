@@ -8,8 +8,10 @@
 #      test_importers.py (fmu-manipulation-toolbox's checker, ecospy vs fmpy on each FMU and
 #      on VesRigSystem.ssp, a scenario-exact FMU), test_linearize.py (`ves linearize` files,
 #      scripts/ves_linear.py over the FMU's directional derivatives, the FMU's step response
-#      against the linear model) and test_anatomy_vtk.py (`ves anatomy import`
-#      on centrelines written by VTK's vtkXMLPolyDataWriter in every encoding).
+#      against the linear model), test_anatomy_vtk.py (`ves anatomy import`
+#      on centrelines written by VTK's vtkXMLPolyDataWriter in every encoding) and
+#      test_mujoco_bench.py (the MuJoCo side-by-side script validation/bench/mujoco_compare.py
+#      on a short run: its scene compiles, is stable in contact, both engines push).
 # Uses $CARGO and $CARGO_TARGET_DIR when set.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -31,3 +33,4 @@ CARGO_TARGET_DIR="$target" "$target/release/ves" fmu build --scenario "$root/fmu
 VES_FMU_DIR="$target/fmu" VES_EXACT_FMU="$exact" "$venv/bin/python" "$root/tests/python/test_importers.py"
 VES_BIN="$target/release/ves" VES_EXACT_FMU="$exact" VES_SCENARIO="$root/fmu/endoscope/resources/motion_insertion.toml" "$venv/bin/python" "$root/tests/python/test_linearize.py"
 VES_BIN="$target/release/ves" "$venv/bin/python" "$root/tests/python/test_anatomy_vtk.py"
+VES_BIN="$target/release/ves" "$venv/bin/python" "$root/tests/python/test_mujoco_bench.py"
