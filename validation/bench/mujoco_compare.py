@@ -508,9 +508,15 @@ def run_ves(ves: Path, scene: Scene, text: str, step: float, work: Path) -> Run:
         timeout=3600,
     )
     if p.returncode != 0:
+        # A step the solver cannot take is a result (the step is too large), not a crash.
+        why = (p.stderr.strip().splitlines() or ["no message"])[-1]
+        print(f"  ves run {toml_path} failed (exit {p.returncode}): {why}", file=sys.stderr)
         return Run("VES", step, 0, math.nan, np.zeros(0), np.zeros(0), np.zeros(0), np.zeros((0, 3)), math.nan, False)
-    wall = float(re.search(r"^wall time\s+([0-9.eE+-]+) s", p.stdout, re.M).group(1))
-    steps = int(re.search(r"^steps\s+(\d+) x", p.stdout, re.M).group(1))
+    wall_m = re.search(r"^wall time\s+([0-9.eE+-]+) s", p.stdout, re.M)
+    steps_m = re.search(r"^steps\s+(\d+) x", p.stdout, re.M)
+    if not wall_m or not steps_m:
+        raise RuntimeError(f"`ves run` printed no `steps` / `wall time` line:\n{p.stdout}")
+    wall, steps = float(wall_m.group(1)), int(steps_m.group(1))
     with csv_path.open() as f:
         rows = list(csv.DictReader(f))
     col = lambda name: np.array([float(r[name]) for r in rows])  # noqa: E731
