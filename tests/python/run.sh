@@ -8,11 +8,15 @@
 #      test_importers.py (fmu-manipulation-toolbox's checker, ecospy vs fmpy on each FMU and
 #      on VesRigSystem.ssp, a scenario-exact FMU), test_linearize.py (`ves linearize` files,
 #      scripts/ves_linear.py over the FMU's directional derivatives, the FMU's step response
-#      against the linear model), test_anatomy_vtk.py (`ves anatomy import`
-#      on centrelines written by VTK's vtkXMLPolyDataWriter in every encoding) and
-#      test_controller.py (controller design: a python-control design packaged with pythonfmu,
-#      swapped into the system with `ves fmu build --controller`, run in fmpy and ecospy and
-#      compared with VesController; metrics CSV and figure in $target/controller/).
+#      against the linear model), test_anatomy_vtk.py (`ves anatomy import` on centrelines
+#      written by VTK's vtkXMLPolyDataWriter in every encoding), test_sweep_dask.py
+#      (scripts/sweep_dask.py: the example sweep in the FMU on a Dask LocalCluster of 2
+#      worker processes == sequential == `ves sweep`), test_mujoco_bench.py (the MuJoCo
+#      side-by-side script validation/bench/mujoco_compare.py on a short run: its scene
+#      compiles, is stable in contact, both engines push) and test_controller.py (controller
+#      design: a python-control design packaged with pythonfmu, swapped into the system with
+#      `ves fmu build --controller`, run in fmpy and ecospy and compared with VesController;
+#      metrics CSV and figure in $target/controller/).
 # Uses $CARGO and $CARGO_TARGET_DIR when set.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -26,6 +30,7 @@ venv="${VES_VENV:-$root/.venv}"
 fmu="$target/fmu/VesEndoscope.fmu"
 CARGO_TARGET_DIR="$target" "$target/release/ves" fmu build --out "$fmu"
 VES_FMU="$fmu" VES_BIN="$target/release/ves" "$venv/bin/python" "$root/tests/python/test_fmu.py"
+VES_FMU="$fmu" VES_BIN="$target/release/ves" "$venv/bin/python" "$root/tests/python/test_sweep_dask.py"
 CARGO_TARGET_DIR="$target" VES_BIN="$target/release/ves" "$venv/bin/python" "$root/tests/python/test_rig_fmus.py"
 CARGO_TARGET_DIR="$target" "$target/release/ves" fmu build >/dev/null && VES_SSP="$target/fmu/VesRigSystem.ssp" VES_BIN="$target/release/ves" "$venv/bin/python" "$root/tests/python/test_ssp.py"
 VES_FMU="$fmu" "$venv/bin/python" "$root/tests/python/test_me_integrators.py"
@@ -34,5 +39,6 @@ CARGO_TARGET_DIR="$target" "$target/release/ves" fmu build --scenario "$root/fmu
 VES_FMU_DIR="$target/fmu" VES_EXACT_FMU="$exact" "$venv/bin/python" "$root/tests/python/test_importers.py"
 VES_BIN="$target/release/ves" VES_EXACT_FMU="$exact" VES_SCENARIO="$root/fmu/endoscope/resources/motion_insertion.toml" "$venv/bin/python" "$root/tests/python/test_linearize.py"
 VES_BIN="$target/release/ves" "$venv/bin/python" "$root/tests/python/test_anatomy_vtk.py"
+VES_BIN="$target/release/ves" "$venv/bin/python" "$root/tests/python/test_mujoco_bench.py"
 # Controller design (README "Controller design"); bounded: a hung importer must not hang CI.
 CARGO_TARGET_DIR="$target" VES_FMU_DIR="$target/fmu" VES_BIN="$target/release/ves" timeout 1200 "$venv/bin/python" "$root/tests/python/test_controller.py"
