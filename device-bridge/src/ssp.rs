@@ -480,17 +480,6 @@ fn connector_type(ty: &ScalarType) -> ConnectorType {
     }
 }
 
-fn causality_name(c: Causality) -> &'static str {
-    match c {
-        Causality::Parameter => "parameter",
-        Causality::CalculatedParameter => "calculatedParameter",
-        Causality::Input => "input",
-        Causality::Output => "output",
-        Causality::Local => "local",
-        Causality::Independent => "independent",
-    }
-}
-
 /// Check a controller FMU's model description against [`CONTROLLER_SLOT`]: it supports
 /// co-simulation, has every required slot variable, and every slot variable it has is of the
 /// slot's causality and type. All problems are reported at once, each naming the variable
@@ -512,7 +501,7 @@ pub fn check_controller(md: &ModelDescription, fmu: &str) -> Result<(), SspError
             None if s.required => problems.push(format!(
                 "missing variable `{}` ({} {:?}{unit}: {})",
                 s.name,
-                causality_name(want),
+                want.as_str(),
                 s.ty,
                 s.meaning
             )),
@@ -522,8 +511,8 @@ pub fn check_controller(md: &ModelDescription, fmu: &str) -> Result<(), SspError
                     problems.push(format!(
                         "variable `{}`: causality expected {}, found {}",
                         s.name,
-                        causality_name(want),
-                        causality_name(v.causality)
+                        want.as_str(),
+                        v.causality.as_str()
                     ));
                 }
                 let found = connector_type(&v.ty);
@@ -557,7 +546,7 @@ pub fn slot_table_markdown() -> String {
         s.push_str(&format!(
             "| `{}` | {} | {:?} | {} | {} | {} | {} |\n",
             v.name,
-            causality_name(v.kind.causality()),
+            v.kind.causality().as_str(),
             v.ty,
             if v.unit.is_empty() { "–" } else { v.unit },
             if peers.is_empty() {
@@ -868,7 +857,7 @@ fn write_slot_annotation(w: &mut Xw) -> Result<(), SspError> {
         let ty = format!("{:?}", v.ty);
         let mut attrs = vec![
             ("name", v.name),
-            ("causality", causality_name(v.kind.causality())),
+            ("causality", v.kind.causality().as_str()),
             ("type", &ty),
         ];
         if !v.unit.is_empty() {

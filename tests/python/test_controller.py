@@ -40,6 +40,7 @@ import metrics  # noqa: E402
 
 from fmpy.ssp.ssd import read_ssd, Parameter, ParameterSet  # noqa: E402
 from fmpy.ssp.simulation import simulate_ssp  # noqa: E402
+from checks import check, finish, timed  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(HERE))
 VES = os.environ["VES_BIN"]
@@ -49,21 +50,6 @@ STOP = float(os.environ.get("VES_SSP_STOP", "6"))
 H = 1e-3
 RIG_TOML = os.path.join(ROOT, "device-bridge", "rig.toml")
 LINEARIZE_AT = 2.0  # s: the Fig. 12 scope pushed with 1 N, sliding in the rectum
-
-failures = []
-
-
-def check(cond, what):
-    print(("ok    " if cond else "FAIL  ") + what, flush=True)
-    if not cond:
-        failures.append(what)
-
-
-def timed(f, *a, **k):
-    t = time.perf_counter()
-    r = f(*a, **k)
-    return r, time.perf_counter() - t
-
 
 def edited_fmu(src, dst, edit):
     """A copy of the FMU `src` with its modelDescription.xml passed through `edit`."""
@@ -296,7 +282,4 @@ shutil.rmtree(work, ignore_errors=True)
 print()
 print(f"timings: design {t_design:.1f} s, pythonfmu {t_pkg:.1f} s, ves fmu build --controller {t_build:.1f} s, "
       f"fmpy {t_fmpy:.1f} s + {t_ves:.1f} s, ecospy {t_ecos:.1f} s")
-if failures:
-    print(f"{len(failures)} check(s) failed")
-    sys.exit(1)
-print("all controller checks passed")
+finish("controller")

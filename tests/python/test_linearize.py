@@ -29,6 +29,7 @@ from fmpy.fmi2 import FMU2Slave
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "scripts"))
 import ves_linear  # noqa: E402
+from checks import check, finish  # noqa: E402
 
 VES = os.environ["VES_BIN"]
 FMU = os.environ["VES_EXACT_FMU"]
@@ -36,15 +37,6 @@ SCENARIO = os.environ["VES_SCENARIO"]
 AT = 9.0
 OUTPUTS = ["handle_force", "handle_torque", "tip_position[1]", "tip_position[2]"]
 INPUTS = ["insertion_depth", "roll_angle"]
-
-failures = []
-
-
-def check(cond, what):
-    print(("ok    " if cond else "FAIL  ") + what, flush=True)
-    if not cond:
-        failures.append(what)
-
 
 def ramp(t):
     """motion_insertion.toml's insertion program."""
@@ -152,7 +144,4 @@ for i, name in enumerate(OUTPUTS):
     check(err <= 0.05, f"{name}: FMU response to a 1 % step predicted within {100 * err:.2f} % "
           f"of its largest change {scale:.4e}")
 
-if failures:
-    print(f"{len(failures)} check(s) failed")
-    sys.exit(1)
-print("all linearization checks passed")
+finish("linearization")

@@ -283,17 +283,6 @@ pub fn effective_initial(v: &VarSpec) -> Option<Initial> {
     }
 }
 
-fn causality_name(c: Causality) -> &'static str {
-    match c {
-        Causality::Parameter => "parameter",
-        Causality::CalculatedParameter => "calculatedParameter",
-        Causality::Input => "input",
-        Causality::Output => "output",
-        Causality::Local => "local",
-        Causality::Independent => "independent",
-    }
-}
-
 fn variability_name(v: Variability) -> &'static str {
     match v {
         Variability::Constant => "constant",
@@ -606,7 +595,7 @@ impl<M: FmuModel> Instance<M> {
             return err(format!(
                 "variable \"{}\" (vr {vr}, causality {}, variability {}) cannot be set in state {}",
                 v.name,
-                causality_name(v.causality),
+                v.causality.as_str(),
                 variability_name(v.variability),
                 self.mode.name()
             ));
