@@ -119,16 +119,11 @@ pub fn run(a: &LinearizeArgs) -> Result<()> {
     }
     let u0 = runner.sim.state().drive;
     let model = linearize(&mut runner.sim, h, &u0, &input_idx, &outputs)?;
-    let file = LinearFile {
-        scenario: a.scenario.as_ref().map_or_else(
-            || format!("case {}", a.case.as_deref().unwrap_or("adult")),
-            |p| p.display().to_string(),
-        ),
-        input_units: inputs.iter().map(|n| unit_of(n)).collect(),
-        output_units: outputs.iter().map(|n| unit_of(n)).collect(),
-        inputs,
-        model,
-    };
+    let scenario = a.scenario.as_ref().map_or_else(
+        || format!("case {}", a.case.as_deref().unwrap_or("adult")),
+        |p| p.display().to_string(),
+    );
+    let file = LinearFile::endoscope(scenario, inputs, model);
     match ext.as_str() {
         "json" => write_json(&file, &a.out)?,
         "npz" => write_npz(&file, &a.out)?,
@@ -149,13 +144,50 @@ fn unit_of(name: &str) -> String {
         .unwrap_or_default()
 }
 
-/// What a model file holds.
+/// What a model file holds: a discrete-time linear model with named, unit-carrying inputs
+/// and outputs (row-major matrices).
 pub struct LinearFile {
     pub scenario: String,
+    /// Sampling period [s] and time of the operating point [s].
+    pub dt: f64,
+    pub time: f64,
     pub inputs: Vec<String>,
     pub input_units: Vec<String>,
+    pub u0: Vec<f64>,
+    pub outputs: Vec<String>,
     pub output_units: Vec<String>,
-    pub model: LinearModel,
+    pub y0: Vec<f64>,
+    pub x0: Vec<f64>,
+    pub a: Vec<Vec<f64>>,
+    pub b: Vec<Vec<f64>>,
+    pub c: Vec<Vec<f64>>,
+    pub d: Vec<Vec<f64>>,
+}
+
+impl LinearFile {
+    /// The endoscope's model, its signals named as the VesEndoscope FMU's variables.
+    pub fn endoscope(scenario: String, inputs: Vec<String>, m: LinearModel) -> Self {
+        Self {
+            scenario,
+            dt: m.dt,
+            time: m.time,
+            input_units: inputs.iter().map(|n| unit_of(n)).collect(),
+            inputs,
+            u0: m.u0,
+            output_units: m.outputs.iter().map(|n| unit_of(n)).collect(),
+            outputs: m.outputs,
+            y0: m.y0,
+            x0: m.x0,
+            a: m.a,
+            b: m.b,
+            c: m.c,
+            d: m.d,
+        }
+    }
+
+    fn n_states(&self) -> usize {
+        self.x0.len()
+    }
 }
 
 fn matrix(rows: &[Vec<f64>], cols: usize) -> DMatrix<f64> {
@@ -163,7 +195,7 @@ fn matrix(rows: &[Vec<f64>], cols: usize) -> DMatrix<f64> {
 }
 
 /// Steady-state gain D + C (I − A)⁻¹ B of the deviation model (None if I − A is singular).
-fn dc_gain(m: &LinearModel) -> Option<DMatrix<f64>> {
+fn dc_gain(m: &LinearFile) -> Option<DMatrix<f64>> {
     let n = m.n_states();
     let a = matrix(&m.a, n);
     let b = matrix(&m.b, m.inputs.len());
@@ -174,7 +206,7 @@ fn dc_gain(m: &LinearModel) -> Option<DMatrix<f64>> {
 }
 
 fn print_summary(f: &LinearFile, out: &Path) {
-    let m = &f.model;
+    let m = f;
     let n = m.n_states();
     let radius = matrix(&m.a, n)
         .complex_eigenvalues()
@@ -216,7 +248,7 @@ fn print_summary(f: &LinearFile, out: &Path) {
 }
 
 fn write_json(f: &LinearFile, out: &Path) -> Result<()> {
-    let m = &f.model;
+    let m = f;
     let sig = |names: &[String], units: &[String], values: &[f64]| -> serde_json::Value {
         names
             .iter()
@@ -242,7 +274,7 @@ fn write_json(f: &LinearFile, out: &Path) -> Result<()> {
 
 /// `(name, rows, cols, row-major values)` of every numeric array of the file.
 fn arrays(f: &LinearFile) -> Vec<(&'static str, usize, usize, Vec<f64>)> {
-    let m = &f.model;
+    let m = f;
     let (n, k, p) = (m.n_states(), m.inputs.len(), m.outputs.len());
     let flat = |rows: &[Vec<f64>]| rows.iter().flatten().copied().collect::<Vec<f64>>();
     vec![
@@ -261,7 +293,7 @@ fn arrays(f: &LinearFile) -> Vec<(&'static str, usize, usize, Vec<f64>)> {
 fn string_arrays(f: &LinearFile) -> Vec<(&'static str, Vec<String>)> {
     vec![
         ("inputs", f.inputs.clone()),
-        ("outputs", f.model.outputs.clone()),
+        ("outputs", f.outputs.clone()),
         ("input_units", f.input_units.clone()),
         ("output_units", f.output_units.clone()),
     ]
@@ -360,7 +392,7 @@ fn write_mat(f: &LinearFile, out: &Path) -> Result<()> {
     let mut b = Vec::new();
     let mut text = format!(
         "MATLAB 5.0 MAT-file, written by ves linearize ({}), linear model at t = {} s",
-        f.scenario, f.model.time
+        f.scenario, f.time
     )
     .into_bytes();
     text.resize(116, b' ');
