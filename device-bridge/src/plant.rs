@@ -54,6 +54,113 @@ pub struct Outputs {
     pub applied_voltage_v: [f64; 2],
 }
 
+/// A Real output of the plant at a communication point: its name as a `VesRig` variable,
+/// unit, description and value. [`REAL_OUTPUTS`] is the one list of them: the FMU's variable
+/// table and the rig's linear model (`ves linearize --rig`) both read it.
+#[derive(Debug, Clone, Copy)]
+pub struct RealOutput {
+    /// Variable name.
+    pub name: &'static str,
+    /// Unit (FMI unit name).
+    pub unit: &'static str,
+    /// Description.
+    pub description: &'static str,
+    /// Its value in the outputs of a communication step.
+    pub get: fn(&Outputs) -> f64,
+}
+
+const fn out(
+    name: &'static str,
+    unit: &'static str,
+    description: &'static str,
+    get: fn(&Outputs) -> f64,
+) -> RealOutput {
+    RealOutput {
+        name,
+        unit,
+        description,
+        get,
+    }
+}
+
+/// The plant's Real outputs, in the order of `VesRig`'s value references (20…33).
+pub const REAL_OUTPUTS: [RealOutput; 14] = [
+    out(
+        "scope_force",
+        "N",
+        "Axial force the rollers apply to the scope, averaged over the communication step \
+         (positive pushes in)",
+        |o| o.scope_wrench.force_n,
+    ),
+    out(
+        "scope_torque",
+        "N.m",
+        "Roll torque the rollers apply to the scope, averaged over the communication step",
+        |o| o.scope_wrench.torque_nm,
+    ),
+    out(
+        "scope_depth",
+        "m",
+        "True scope insertion depth (0 at the start)",
+        |o| o.depth_m,
+    ),
+    out("scope_roll", "rad", "True scope roll angle", |o| o.roll_rad),
+    out("scope_velocity", "m/s", "True scope insertion speed", |o| {
+        o.v_m_s
+    }),
+    out("scope_roll_rate", "rad/s", "True scope roll rate", |o| {
+        o.omega_rad_s
+    }),
+    out(
+        "hand_applied_force",
+        "N",
+        "Axial force the hand exerts on the scope at the communication point",
+        |o| o.hand_wrench.force_n,
+    ),
+    out(
+        "hand_applied_torque",
+        "N.m",
+        "Torque the hand exerts on the scope at the communication point",
+        |o| o.hand_wrench.torque_nm,
+    ),
+    out(
+        "motor_current[1]",
+        "A",
+        "Current of the linear (insertion) unit motor",
+        |o| o.motor_current_a[0],
+    ),
+    out(
+        "motor_current[2]",
+        "A",
+        "Current of the rotary (roll) unit motor",
+        |o| o.motor_current_a[1],
+    ),
+    out(
+        "motor_speed[1]",
+        "rad/s",
+        "Shaft speed of the linear (insertion) unit motor",
+        |o| o.motor_speed_rad_s[0],
+    ),
+    out(
+        "motor_speed[2]",
+        "rad/s",
+        "Shaft speed of the rotary (roll) unit motor",
+        |o| o.motor_speed_rad_s[1],
+    ),
+    out(
+        "applied_voltage[1]",
+        "V",
+        "Voltage actually applied (after clamping) to the linear (insertion) unit motor",
+        |o| o.applied_voltage_v[0],
+    ),
+    out(
+        "applied_voltage[2]",
+        "V",
+        "Voltage actually applied (after clamping) to the rotary (roll) unit motor",
+        |o| o.applied_voltage_v[1],
+    ),
+];
+
 /// The plant with its communication-step scheme (`u` = the held inputs in the order motor
 /// voltages `[0..2]`, hand pose `[2..4]`, hand wrench `[4..6]`):
 ///

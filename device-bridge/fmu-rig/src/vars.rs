@@ -21,7 +21,8 @@ use ves_device_bridge::RigConfig;
 use ves_fmi_export::meta::co_simulation_only_meta;
 use ves_fmi_export::{Causality, ModelError, Table, Var, VarSpec, VarType, Variability};
 
-use crate::model::{Outputs, VesRigModel};
+use crate::model::VesRigModel;
+use ves_device_bridge::plant::REAL_OUTPUTS;
 use ves_modeldescription::FmuMeta;
 
 /// `modelIdentifier` (names `binaries/linux64/VesRig.so`).
@@ -265,117 +266,19 @@ fn build_table() -> Vec<Var<VesRigModel>> {
         |m: &mut VesRigModel| Ok(m.core.rig_config.clone()),
         |m, v| m.set_rig_config(v),
     ));
-    type Out = fn(&Outputs) -> f64;
-    let outs: [(&str, u32, &str, &str, Out); 8] = [
-        (
-            "scope_force",
-            vr::SCOPE_FORCE,
-            "N",
-            "Axial force the rollers apply to the scope, averaged over the communication step \
-             (positive pushes in)",
-            |o| o.scope_wrench.force_n,
-        ),
-        (
-            "scope_torque",
-            vr::SCOPE_TORQUE,
-            "N.m",
-            "Roll torque the rollers apply to the scope, averaged over the communication step",
-            |o| o.scope_wrench.torque_nm,
-        ),
-        (
-            "scope_depth",
-            vr::SCOPE_DEPTH,
-            "m",
-            "True scope insertion depth (0 at the start)",
-            |o| o.depth_m,
-        ),
-        (
-            "scope_roll",
-            vr::SCOPE_ROLL,
-            "rad",
-            "True scope roll angle",
-            |o| o.roll_rad,
-        ),
-        (
-            "scope_velocity",
-            vr::SCOPE_VELOCITY,
-            "m/s",
-            "True scope insertion speed",
-            |o| o.v_m_s,
-        ),
-        (
-            "scope_roll_rate",
-            vr::SCOPE_ROLL_RATE,
-            "rad/s",
-            "True scope roll rate",
-            |o| o.omega_rad_s,
-        ),
-        (
-            "hand_applied_force",
-            vr::HAND_APPLIED_FORCE,
-            "N",
-            "Axial force the hand exerts on the scope at the communication point",
-            |o| o.hand_wrench.force_n,
-        ),
-        (
-            "hand_applied_torque",
-            vr::HAND_APPLIED_TORQUE,
-            "N.m",
-            "Torque the hand exerts on the scope at the communication point",
-            |o| o.hand_wrench.torque_nm,
-        ),
-    ];
-    for (name, r, unit, d, get) in outs {
+    for (k, o) in REAL_OUTPUTS.iter().enumerate() {
+        let get = o.get;
         t.push(Var::real(
             VarSpec::without_feedthrough(
-                name,
-                r,
+                o.name,
+                vr::SCOPE_FORCE + k as u32,
                 C::Output,
                 V::Continuous,
-                VarType::real(None, unit, None, None),
-                d,
+                VarType::real(None, o.unit, None, None),
+                o.description,
             ),
             move |m: &mut VesRigModel| Ok(get(&m.outputs()?)),
         ));
-    }
-    type PerMotor = fn(&Outputs) -> [f64; 2];
-    let per_motor: [(&str, u32, &str, &str, PerMotor); 3] = [
-        (
-            "motor_current",
-            vr::MOTOR_CURRENT,
-            "A",
-            "Current of the",
-            |o| o.motor_current_a,
-        ),
-        (
-            "motor_speed",
-            vr::MOTOR_SPEED,
-            "rad/s",
-            "Shaft speed of the",
-            |o| o.motor_speed_rad_s,
-        ),
-        (
-            "applied_voltage",
-            vr::APPLIED_VOLTAGE,
-            "V",
-            "Voltage actually applied (after clamping) to the",
-            |o| o.applied_voltage_v,
-        ),
-    ];
-    for (name, base, unit, what, get) in per_motor {
-        for (i, u) in unit_name.iter().enumerate() {
-            t.push(Var::real(
-                VarSpec::without_feedthrough(
-                    &format!("{name}[{}]", i + 1),
-                    base + i as u32,
-                    C::Output,
-                    V::Continuous,
-                    VarType::real(None, unit, None, None),
-                    &format!("{what} {u} motor"),
-                ),
-                move |m: &mut VesRigModel| Ok(get(&m.outputs()?)[i]),
-            ));
-        }
     }
     let enc = [
         "Insertion encoder counts (floor of depth / resolution; 2*pi*r_wheel/cpr per count)",
