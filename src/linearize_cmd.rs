@@ -16,9 +16,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use nalgebra::DMatrix;
+use ves_device_bridge::linear::{linearize_rig, RigLinearModel, RigOperatingPoint};
 use ves_fmi_export::VarType;
 use ves_physics::linearize::{linearize, LinearModel};
-use ves_physics::{DriveInputs, DriveMode, Runner};
+use ves_physics::{DriveInputs, DriveMode, Runner, Scenario};
 
 /// Arguments of `ves linearize`.
 #[derive(clap::Args)]
@@ -43,12 +44,18 @@ pub struct LinearizeArgs {
     /// Output file: .json, .npz or .mat.
     #[arg(long, default_value = "model.json")]
     out: PathBuf,
+    /// The plant of the rig system's controller slot instead: the rig (VesRig) beside the
+    /// force-driven endoscope, at the system's communication step (see the module docs).
+    #[arg(long)]
+    rig: bool,
+    /// Rig configuration TOML for --rig (default: the embedded rig.toml).
+    #[arg(long, requires = "rig")]
+    rig_config: Option<PathBuf>,
 }
 
 /// Runs the command.
 pub fn run(a: &LinearizeArgs) -> Result<()> {
     let sc = crate::run_cmd::load_scenario(a.scenario.as_deref(), a.case.as_deref())?;
-    let h = sc.internal_step;
     if !(a.at.is_finite() && a.at >= 0.0 && a.at <= sc.duration) {
         bail!(
             "--at {} s is outside the scenario's run [0, {}] s",
@@ -56,18 +63,39 @@ pub fn run(a: &LinearizeArgs) -> Result<()> {
             sc.duration
         );
     }
-    let motion = sc.drive.mode == DriveMode::Motion;
-    let inputs: Vec<String> = if a.inputs.is_empty() {
-        let d: [&str; 2] = if motion {
-            ["insertion_depth", "roll_angle"]
-        } else {
-            ["thrust_force", "twist_torque"]
-        };
-        d.map(String::from).to_vec()
+    let ext = a
+        .out
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    if !matches!(ext.as_str(), "json" | "npz" | "mat") {
+        bail!(
+            "--out {}: the file must end in .json, .npz or .mat",
+            a.out.display()
+        );
+    }
+    let scenario = a.scenario.as_ref().map_or_else(
+        || format!("case {}", a.case.as_deref().unwrap_or("adult")),
+        |p| p.display().to_string(),
+    );
+    let file = if a.rig {
+        rig_system(a, &sc, scenario)?
     } else {
-        a.inputs.clone()
+        endoscope(a, &sc, scenario)?
     };
-    let input_idx = inputs
+    match ext.as_str() {
+        "json" => write_json(&file, &a.out)?,
+        "npz" => write_npz(&file, &a.out)?,
+        _ => write_mat(&file, &a.out)?,
+    }
+    print_summary(&file, &a.out);
+    Ok(())
+}
+
+/// Indices into [`DriveInputs::NAMES`] of input names.
+fn drive_inputs(names: &[String]) -> Result<Vec<usize>> {
+    names
         .iter()
         .map(|n| {
             DriveInputs::NAMES
@@ -80,7 +108,43 @@ pub fn run(a: &LinearizeArgs) -> Result<()> {
                     )
                 })
         })
-        .collect::<Result<Vec<_>>>()?;
+        .collect()
+}
+
+/// Runs the scenario to the operating point at `at`; also returns the insertion speed over
+/// its last step [m/s].
+fn run_to(sc: &Scenario, at: f64) -> Result<(Runner, f64)> {
+    let h = sc.internal_step;
+    let mut runner = Runner::new(sc)?;
+    let steps = (at / h).round() as u64;
+    let mut speed = 0.0;
+    for _ in 0..steps {
+        if runner.done() {
+            break;
+        }
+        let before = runner.sim.insertion_depth();
+        runner
+            .step()
+            .with_context(|| format!("running to the operating point (t = {at} s)"))?;
+        speed = (runner.sim.insertion_depth() - before) / h;
+    }
+    Ok((runner, speed))
+}
+
+/// The endoscope's model (no --rig).
+fn endoscope(a: &LinearizeArgs, sc: &Scenario, scenario: String) -> Result<LinearFile> {
+    let motion = sc.drive.mode == DriveMode::Motion;
+    let inputs: Vec<String> = if a.inputs.is_empty() {
+        let d: [&str; 2] = if motion {
+            ["insertion_depth", "roll_angle"]
+        } else {
+            ["thrust_force", "twist_torque"]
+        };
+        d.map(String::from).to_vec()
+    } else {
+        a.inputs.clone()
+    };
+    let input_idx = drive_inputs(&inputs)?;
     let outputs: Vec<String> = if a.outputs.is_empty() {
         let first: [&str; 2] = if motion {
             ["handle_force", "handle_torque"]
@@ -95,42 +159,209 @@ pub fn run(a: &LinearizeArgs) -> Result<()> {
     } else {
         a.outputs.clone()
     };
-    let ext = a
-        .out
-        .extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase();
-    if !matches!(ext.as_str(), "json" | "npz" | "mat") {
-        bail!(
-            "--out {}: the file must end in .json, .npz or .mat",
-            a.out.display()
-        );
-    }
-    let mut runner = Runner::new(&sc)?;
-    let steps = (a.at / h).round() as u64;
-    for _ in 0..steps {
-        if runner.done() {
-            break;
-        }
-        runner
-            .step()
-            .with_context(|| format!("running to the operating point (t = {} s)", a.at))?;
-    }
+    let (mut runner, _) = run_to(sc, a.at)?;
     let u0 = runner.sim.state().drive;
-    let model = linearize(&mut runner.sim, h, &u0, &input_idx, &outputs)?;
-    let scenario = a.scenario.as_ref().map_or_else(
-        || format!("case {}", a.case.as_deref().unwrap_or("adult")),
-        |p| p.display().to_string(),
-    );
-    let file = LinearFile::endoscope(scenario, inputs, model);
-    match ext.as_str() {
-        "json" => write_json(&file, &a.out)?,
-        "npz" => write_npz(&file, &a.out)?,
-        _ => write_mat(&file, &a.out)?,
+    let model = linearize(&mut runner.sim, sc.internal_step, &u0, &input_idx, &outputs)?;
+    Ok(LinearFile::endoscope(scenario, inputs, model))
+}
+
+/// Inputs of the --rig model: the controller slot's outputs that drive the plant, and the
+/// hand on the rig (exogenous), as `Element.variable` of VesRigSystem.
+const RIG_SYSTEM_INPUTS: [&str; 6] = [
+    "Rig.motor_voltage[1]",
+    "Rig.motor_voltage[2]",
+    "Rig.hand_force[1]",
+    "Rig.hand_force[2]",
+    "Endoscope.thrust_force",
+    "Endoscope.twist_torque",
+];
+
+/// Default outputs of the --rig model: the controller slot's inputs, then the rig's true
+/// scope motion and roller force.
+const RIG_SYSTEM_OUTPUTS: [&str; 13] = [
+    "Rig.encoder_counts[1]",
+    "Rig.encoder_counts[2]",
+    "Rig.force_raw[1]",
+    "Rig.force_raw[2]",
+    "Rig.force_raw[3]",
+    "Rig.force_raw[4]",
+    "Rig.force_raw[5]",
+    "Rig.force_raw[6]",
+    "Endoscope.insertion_depth_actual",
+    "Endoscope.roll_angle_actual",
+    "Rig.scope_depth",
+    "Rig.scope_velocity",
+    "Rig.scope_force",
+];
+
+/// The plant of the controller slot (--rig): the rig and the force-driven endoscope, side by
+/// side (every connection of VesRigSystem goes through the controller, so the plant is
+/// block-diagonal), at the system's communication step.
+fn rig_system(a: &LinearizeArgs, sc: &Scenario, scenario: String) -> Result<LinearFile> {
+    let cfg = crate::rig_cmd::load_rig(a.rig_config.as_deref())?;
+    let dt = 1.0 / cfg.servo.rate_hz;
+    let inputs: Vec<String> = if a.inputs.is_empty() {
+        RIG_SYSTEM_INPUTS.map(String::from).to_vec()
+    } else {
+        for n in &a.inputs {
+            if !RIG_SYSTEM_INPUTS.contains(&n.as_str()) {
+                bail!(
+                    "unknown --rig input \"{n}\" (inputs: {})",
+                    RIG_SYSTEM_INPUTS.join(", ")
+                );
+            }
+        }
+        a.inputs.clone()
+    };
+    let outputs: Vec<String> = if a.outputs.is_empty() {
+        RIG_SYSTEM_OUTPUTS.map(String::from).to_vec()
+    } else {
+        a.outputs.clone()
+    };
+    let mut rig_out = Vec::new();
+    let mut endo_out = Vec::new();
+    for n in &outputs {
+        if let Some(r) = n.strip_prefix("Rig.") {
+            rig_out.push(r.to_string());
+        } else if let Some(e) = n.strip_prefix("Endoscope.") {
+            endo_out.push(e.to_string());
+        } else {
+            bail!(
+                "--rig output \"{n}\": name a variable of an element of VesRigSystem, \
+                 Rig.<VesRig output> or Endoscope.<VesEndoscope output>"
+            );
+        }
     }
-    print_summary(&file, &a.out);
-    Ok(())
+    // The endoscope's operating point, force-driven as the system drives it: the thrust that
+    // keeps its speed is the resistance plus the hand admittance's share (drive.rs).
+    let (runner, speed) = run_to(sc, a.at)?;
+    let mut state = runner.sim.state().clone();
+    let o = runner.sim.outputs();
+    let (thrust, twist) = match sc.drive.mode {
+        DriveMode::Force => (state.drive.thrust_force, state.drive.twist_torque),
+        DriveMode::Motion => (
+            o.handle_force + sc.drive.hand_damping * speed,
+            o.handle_torque,
+        ),
+    };
+    let depth = runner.sim.insertion_depth();
+    let mut force_sc = sc.clone();
+    force_sc.drive.mode = DriveMode::Force;
+    state.drive.thrust_force = thrust;
+    state.drive.twist_torque = twist;
+    let mut sim = ves_physics::Simulation::new(&force_sc)?;
+    sim.set_state(state)?;
+    let u_endo = sim.state().drive;
+    let endo = linearize(&mut sim, dt, &u_endo, &[2, 3], &endo_out)?;
+    let op = RigOperatingPoint {
+        velocity_m_s: speed,
+        hand_force_n: thrust,
+        hand_torque_nm: twist,
+        depth_m: depth,
+    };
+    let rig = linearize_rig(&cfg, &op, dt, &rig_out)?;
+    let endo_file = LinearFile::endoscope(String::new(), Vec::new(), endo);
+    Ok(compose(scenario, a.at, &inputs, &outputs, &rig, &endo_file))
+}
+
+/// The block-diagonal plant [Rig; Endoscope] with the chosen inputs and outputs.
+fn compose(
+    scenario: String,
+    time: f64,
+    inputs: &[String],
+    outputs: &[String],
+    rig: &RigLinearModel,
+    endo: &LinearFile,
+) -> LinearFile {
+    let (nr, ne) = (rig.x0.len(), endo.x0.len());
+    let n = nr + ne;
+    // Column of each chosen input: (block, index within the block's inputs).
+    let in_col: Vec<(bool, usize)> = inputs
+        .iter()
+        .map(|name| {
+            let k = RIG_SYSTEM_INPUTS
+                .iter()
+                .position(|x| x == name)
+                .expect("inputs checked");
+            if k < 4 {
+                (true, k)
+            } else {
+                (false, k - 4)
+            }
+        })
+        .collect();
+    let mut a = vec![vec![0.0; n]; n];
+    let mut b = vec![vec![0.0; inputs.len()]; n];
+    for (row, src) in a.iter_mut().zip(&rig.a) {
+        row[..nr].copy_from_slice(src);
+    }
+    for (row, src) in a[nr..].iter_mut().zip(&endo.a) {
+        row[nr..].copy_from_slice(src);
+    }
+    let mut u0 = Vec::new();
+    let mut input_units = Vec::new();
+    for (j, &(is_rig, k)) in in_col.iter().enumerate() {
+        if is_rig {
+            for (row, src) in b.iter_mut().zip(&rig.b) {
+                row[j] = src[k];
+            }
+            u0.push(rig.u0[k]);
+            input_units.push(rig.input_units[k].clone());
+        } else {
+            for (row, src) in b[nr..].iter_mut().zip(&endo.b) {
+                row[j] = src[k];
+            }
+            u0.push(endo.u0[k]);
+            input_units.push(unit_of(&RIG_SYSTEM_INPUTS[4 + k]["Endoscope.".len()..]));
+        }
+    }
+    let (mut c, mut d, mut y0, mut output_units) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut kr, mut ke) = (0, 0);
+    for name in outputs {
+        let mut crow = vec![0.0; n];
+        let drow: Vec<f64>;
+        if name.starts_with("Rig.") {
+            crow[..nr].copy_from_slice(&rig.c[kr]);
+            drow = in_col
+                .iter()
+                .map(|&(is_rig, k)| if is_rig { rig.d[kr][k] } else { 0.0 })
+                .collect();
+            y0.push(rig.y0[kr]);
+            output_units.push(rig.output_units[kr].clone());
+            kr += 1;
+        } else {
+            crow[nr..].copy_from_slice(&endo.c[ke]);
+            drow = in_col
+                .iter()
+                .map(|&(is_rig, k)| if is_rig { 0.0 } else { endo.d[ke][k] })
+                .collect();
+            y0.push(endo.y0[ke]);
+            output_units.push(endo.output_units[ke].clone());
+            ke += 1;
+        }
+        c.push(crow);
+        d.push(drow);
+    }
+    let mut x0 = rig.x0.clone();
+    x0.extend_from_slice(&endo.x0);
+    LinearFile {
+        scenario,
+        dt: rig.dt,
+        time,
+        inputs: inputs.to_vec(),
+        input_units,
+        u0,
+        outputs: outputs.to_vec(),
+        output_units,
+        y0,
+        x0,
+        a,
+        b,
+        c,
+        d,
+        blocks: vec![("Rig".into(), nr), ("Endoscope".into(), ne)],
+        notes: rig.notes.clone(),
+    }
 }
 
 /// Unit of an FMU variable from the endoscope FMU's table ("" when it has none).
@@ -162,6 +393,10 @@ pub struct LinearFile {
     pub b: Vec<Vec<f64>>,
     pub c: Vec<Vec<f64>>,
     pub d: Vec<Vec<f64>>,
+    /// The state vector's blocks (element, state count) when the model is composed (--rig).
+    pub blocks: Vec<(String, usize)>,
+    /// What the user should know about the operating point.
+    pub notes: Vec<String>,
 }
 
 impl LinearFile {
@@ -182,6 +417,8 @@ impl LinearFile {
             b: m.b,
             c: m.c,
             d: m.d,
+            blocks: Vec::new(),
+            notes: Vec::new(),
         }
     }
 
@@ -208,11 +445,8 @@ fn dc_gain(m: &LinearFile) -> Option<DMatrix<f64>> {
 fn print_summary(f: &LinearFile, out: &Path) {
     let m = f;
     let n = m.n_states();
-    let radius = matrix(&m.a, n)
-        .complex_eigenvalues()
-        .iter()
-        .map(|z| z.norm())
-        .fold(0.0, f64::max);
+    let eig = matrix(&m.a, n).complex_eigenvalues();
+    let radius = eig.iter().map(|z| z.norm()).fold(0.0, f64::max);
     println!(
         "operating point  t = {:.4} s of {} (inputs of its last step held)",
         m.time, f.scenario
@@ -223,6 +457,13 @@ fn print_summary(f: &LinearFile, out: &Path) {
         m.inputs.len(),
         m.outputs.len()
     );
+    if !f.blocks.is_empty() {
+        let b: Vec<String> = f.blocks.iter().map(|(e, k)| format!("{e} {k}")).collect();
+        println!("state blocks     {} (block-diagonal A)", b.join(", "));
+    }
+    for note in &f.notes {
+        println!("note             {note}");
+    }
     for (k, name) in f.inputs.iter().enumerate() {
         println!(
             "  input  {name:24} u0 = {:>12.6e} {}",
@@ -235,7 +476,13 @@ fn print_summary(f: &LinearFile, out: &Path) {
             m.y0[k], f.output_units[k]
         );
     }
-    if let Some(g) = dc_gain(m) {
+    let integrators = eig.iter().filter(|z| (**z - 1.0).norm() < 1e-6).count();
+    if integrators > 0 {
+        println!(
+            "steady-state gain: none, A has {integrators} eigenvalue(s) at 1 (integrators: a \
+             position that a held input deviation keeps moving)"
+        );
+    } else if let Some(g) = dc_gain(m) {
         println!("steady-state gain (held input deviation -> output deviation):");
         for (i, o) in m.outputs.iter().enumerate() {
             let row: Vec<String> = (0..f.inputs.len())
@@ -268,6 +515,15 @@ fn write_json(f: &LinearFile, out: &Path) -> Result<()> {
         "x0": m.x0,
         "A": m.a, "B": m.b, "C": m.c, "D": m.d,
     });
+    let mut v = v;
+    if !f.blocks.is_empty() {
+        v["blocks"] = f
+            .blocks
+            .iter()
+            .map(|(e, k)| serde_json::json!({"element": e, "states": k}))
+            .collect();
+        v["notes"] = serde_json::json!(f.notes);
+    }
     std::fs::write(out, serde_json::to_string_pretty(&v)? + "\n")
         .with_context(|| format!("writing {}", out.display()))
 }
@@ -288,15 +544,25 @@ fn arrays(f: &LinearFile) -> Vec<(&'static str, usize, usize, Vec<f64>)> {
         ("dt", 1, 1, vec![m.dt]),
         ("time", 1, 1, vec![m.time]),
     ]
+    .into_iter()
+    .chain((!f.blocks.is_empty()).then(|| {
+        let k: Vec<f64> = f.blocks.iter().map(|(_, k)| *k as f64).collect();
+        ("block_states", k.len(), 1, k)
+    }))
+    .collect()
 }
 
 fn string_arrays(f: &LinearFile) -> Vec<(&'static str, Vec<String>)> {
-    vec![
+    let mut v = vec![
         ("inputs", f.inputs.clone()),
         ("outputs", f.outputs.clone()),
         ("input_units", f.input_units.clone()),
         ("output_units", f.output_units.clone()),
-    ]
+    ];
+    if !f.blocks.is_empty() {
+        v.push(("blocks", f.blocks.iter().map(|(e, _)| e.clone()).collect()));
+    }
+    v
 }
 
 /// One `.npy` (format 1.0): magic, header dict padded to a multiple of 64 bytes, data.
@@ -321,7 +587,7 @@ fn write_npz(f: &LinearFile, out: &Path) -> Result<()> {
     for (name, r, c, v) in arrays(f) {
         let shape = match name {
             "dt" | "time" => "()".to_string(),
-            "u0" | "y0" | "x0" => format!("({r},)"),
+            "u0" | "y0" | "x0" | "block_states" => format!("({r},)"),
             _ => format!("({r}, {c})"),
         };
         let data: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();

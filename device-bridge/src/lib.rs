@@ -85,6 +85,7 @@ pub mod fig8;
 pub mod fmu;
 pub mod host;
 #[cfg(feature = "fmu")]
+pub mod linear;
 pub mod lockstep;
 pub mod mechanism;
 pub mod motor;

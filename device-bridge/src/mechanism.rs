@@ -43,6 +43,25 @@ use crate::sensor::{scope_load_to_sensor_wrench, Encoders, ForceSensor};
 
 const NDOF: usize = 6;
 
+/// Number of continuous states of the rig ([`Rig::continuous_state`]).
+pub const N_STATES: usize = 12;
+
+/// Names and units of the continuous states, in the order of [`Rig::continuous_state`].
+pub const STATE_NAMES: [(&str, &str); N_STATES] = [
+    ("scope_depth", "m"),
+    ("scope_roll", "rad"),
+    ("scope_velocity", "m/s"),
+    ("scope_roll_rate", "rad/s"),
+    ("linear_carrier_speed", "rad/s"),
+    ("linear_differential_spin", "rad/s"),
+    ("rotary_carrier_speed", "rad/s"),
+    ("rotary_differential_spin", "rad/s"),
+    ("linear_carrier_angle", "rad"),
+    ("rotary_carrier_angle", "rad"),
+    ("motor_current[1]", "A"),
+    ("motor_current[2]", "A"),
+];
+
 /// What the trainee's hand does during one step.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum HandInput {
@@ -228,6 +247,39 @@ impl Rig {
             self.u[2] = 0.0;
         }
         self.prev_hand = None;
+    }
+
+    /// The continuous state, named by [`STATE_NAMES`]: scope depth and roll, the generalised
+    /// velocities u (module docs), the two carrier angles and the two motor currents. The
+    /// rollers' stick/slip flags, the friction solver's warm start and the hand memory are
+    /// not in it.
+    pub fn continuous_state(&self) -> [f64; N_STATES] {
+        let u = &self.u;
+        [
+            self.depth_m,
+            self.roll_rad,
+            u[0],
+            u[1],
+            u[2],
+            u[3],
+            u[4],
+            u[5],
+            self.carrier_angle_rad[0],
+            self.carrier_angle_rad[1],
+            self.motors[0].current_a,
+            self.motors[1].current_a,
+        ]
+    }
+
+    /// Replaces the continuous state (layout of [`Self::continuous_state`]); everything else
+    /// is kept.
+    pub fn set_continuous_state(&mut self, x: &[f64; N_STATES]) {
+        self.depth_m = x[0];
+        self.roll_rad = x[1];
+        self.u.copy_from_slice(&x[2..8]);
+        self.carrier_angle_rad = [x[8], x[9]];
+        self.motors[0].current_a = x[10];
+        self.motors[1].current_a = x[11];
     }
 
     /// Lock (brake) or release a motor shaft.

@@ -152,16 +152,24 @@ impl ForceSensor {
 
     /// Raw channel counts for the true wrench `w` at the sensor origin.
     pub fn measure(&mut self, w: &Wrench6) -> [i32; 6] {
-        let ideal = self.c_inv.mul_vec(w);
+        let ideal = self.ideal_counts(w);
         let fs = self.cfg.full_scale_counts as f64;
         let mut raw = [0i32; 6];
         for i in 0..6 {
-            let x = ideal[i]
-                + self.cfg.offset_counts[i]
-                + self.cfg.noise_std_counts[i] * self.rng.next_normal();
+            let x = ideal[i] + self.cfg.noise_std_counts[i] * self.rng.next_normal();
             raw[i] = x.round().clamp(-fs, fs) as i32;
         }
         raw
+    }
+
+    /// The channels' noise-free, unquantised reading of the wrench `w` \[counts\]: C⁻¹·w plus
+    /// the zero-load offset (what [`Self::measure`] rounds after adding noise).
+    pub fn ideal_counts(&self, w: &Wrench6) -> [f64; 6] {
+        let mut x = self.c_inv.mul_vec(w);
+        for (xi, o) in x.iter_mut().zip(&self.cfg.offset_counts) {
+            *xi += o;
+        }
+        x
     }
 }
 
@@ -268,9 +276,16 @@ impl Encoders {
     /// Quantised counts \[insertion, roll\] for the true depth \[m\] and roll \[rad\] (floor, i.e.
     /// the count changes on an edge).
     pub fn counts(&self, depth_m: f64, roll_rad: f64) -> [i64; 2] {
+        self.continuous_counts(depth_m, roll_rad)
+            .map(|c| c.floor() as i64)
+    }
+
+    /// Unquantised counts \[insertion, roll\]: depth and roll in units of one count (what
+    /// [`Self::counts`] floors).
+    pub fn continuous_counts(&self, depth_m: f64, roll_rad: f64) -> [f64; 2] {
         [
-            (depth_m / self.insertion_m_per_count()).floor() as i64,
-            (roll_rad / self.roll_rad_per_count()).floor() as i64,
+            depth_m / self.insertion_m_per_count(),
+            roll_rad / self.roll_rad_per_count(),
         ]
     }
 
