@@ -247,6 +247,9 @@ fn rig_system(a: &LinearizeArgs, sc: &Scenario, scenario: String) -> Result<Line
     let depth = runner.sim.insertion_depth();
     let mut force_sc = sc.clone();
     force_sc.drive.mode = DriveMode::Force;
+    // The scripted expert prescribes motion; the force-driven endoscope holds the expert's
+    // last inputs (angulation) instead.
+    force_sc.drive.expert = None;
     state.drive.thrust_force = thrust;
     state.drive.twist_torque = twist;
     let mut sim = ves_physics::Simulation::new(&force_sc)?;

@@ -140,7 +140,7 @@ fn held(v: [f64; 2], op: &RigOperatingPoint) -> [f64; 6] {
 }
 
 /// The plant started in steady motion at the operating point's speed, at `depth_m`.
-fn started(cfg: &RigConfig, op: &RigOperatingPoint, dt: f64, depth_m: f64) -> Result<Plant> {
+fn started(cfg: &RigConfig, op: &RigOperatingPoint, depth_m: f64) -> Result<Plant> {
     let script = HandScript::from_toml_str(DEFAULT_HAND_TOML)?;
     let mut p = Plant::new(cfg, script, HandSource::Force, cfg.plant.max_step_s, 0.0)?;
     p.rig.set_scope_state(ScopeState {
@@ -149,7 +149,6 @@ fn started(cfg: &RigConfig, op: &RigOperatingPoint, dt: f64, depth_m: f64) -> Re
         roll_rad: 0.0,
         omega_rad_s: 0.0,
     });
-    debug_assert!(dt > 0.0);
     Ok(p)
 }
 
@@ -211,7 +210,7 @@ pub fn settle(
     }
     let start_depth = op.depth_m - op.velocity_m_s * SETTLE_S;
     let settled_velocity = |v: [f64; 2]| -> Result<f64> {
-        let mut p = started(cfg, op, dt, start_depth)?;
+        let mut p = started(cfg, op, start_depth)?;
         run(&mut p, dt, SETTLE_S, &held(v, op));
         Ok(p.rig.scope_state().v_m_s)
     };
@@ -235,7 +234,7 @@ pub fn settle(
         }
     }
     let u = held(v, op);
-    let mut p = started(cfg, op, dt, start_depth)?;
+    let mut p = started(cfg, op, start_depth)?;
     run(&mut p, dt, SETTLE_S, &u);
     let mut notes = Vec::new();
     let max_v = [

@@ -272,11 +272,16 @@ impl Rig {
     }
 
     /// Replaces the continuous state (layout of [`Self::continuous_state`]); everything else
-    /// is kept.
+    /// is kept. A locked motor's carrier stays at rest.
     pub fn set_continuous_state(&mut self, x: &[f64; N_STATES]) {
         self.depth_m = x[0];
         self.roll_rad = x[1];
         self.u.copy_from_slice(&x[2..8]);
+        for k in 0..2 {
+            if self.locked[k] {
+                self.u[2 + 2 * k] = 0.0;
+            }
+        }
         self.carrier_angle_rad = [x[8], x[9]];
         self.motors[0].current_a = x[10];
         self.motors[1].current_a = x[11];
