@@ -445,17 +445,41 @@ fn dc_gain(m: &LinearFile) -> Option<DMatrix<f64>> {
     lu.solve(&b).map(|x| d + c * x)
 }
 
+/// The eigenvalues of A (block by block when the model is composed), by a bounded QR
+/// iteration: on large models (the adult case's 490 states) nalgebra's unbounded Schur
+/// iteration does not converge (it ran for more than 10 minutes). None if it did not converge.
+fn eigenvalues(f: &LinearFile) -> Option<Vec<nalgebra::Complex<f64>>> {
+    let n = f.n_states();
+    let schur = |start: usize, k: usize| {
+        DMatrix::from_fn(k, k, |i, j| f.a[start + i][start + j])
+            .try_schur(f64::EPSILON, 100 * k.max(1))
+            .map(|s| s.complex_eigenvalues().iter().copied().collect::<Vec<_>>())
+    };
+    schur(0, n).or_else(|| {
+        let mut all = Vec::with_capacity(n);
+        let mut start = 0;
+        for (_, k) in &f.blocks {
+            all.extend(schur(start, *k)?);
+            start += k;
+        }
+        (!f.blocks.is_empty()).then_some(all)
+    })
+}
+
 fn print_summary(f: &LinearFile, out: &Path) {
     let m = f;
     let n = m.n_states();
-    let eig = matrix(&m.a, n).complex_eigenvalues();
-    let radius = eig.iter().map(|z| z.norm()).fold(0.0, f64::max);
+    let eig = eigenvalues(f);
+    let radius = eig.as_ref().map_or_else(
+        || "not computed (the QR iteration did not converge)".to_string(),
+        |e| format!("{:.6}", e.iter().map(|z| z.norm()).fold(0.0, f64::max)),
+    );
     println!(
         "operating point  t = {:.4} s of {} (inputs of its last step held)",
         m.time, f.scenario
     );
     println!(
-        "model            discrete, dt = {} s: {n} states, {} inputs, {} outputs; spectral radius of A {radius:.6}",
+        "model            discrete, dt = {} s: {n} states, {} inputs, {} outputs; spectral radius of A {radius}",
         m.dt,
         m.inputs.len(),
         m.outputs.len()
@@ -479,8 +503,12 @@ fn print_summary(f: &LinearFile, out: &Path) {
             m.y0[k], f.output_units[k]
         );
     }
-    let integrators = eig.iter().filter(|z| (**z - 1.0).norm() < 1e-6).count();
-    if integrators > 0 {
+    let integrators = eig
+        .as_ref()
+        .map(|e| e.iter().filter(|z| (**z - 1.0).norm() < 1e-6).count());
+    if integrators.is_none() {
+        println!("steady-state gain: not computed (no eigenvalues to tell integrators)");
+    } else if let Some(integrators @ 1..) = integrators {
         println!(
             "steady-state gain: none, A has {integrators} eigenvalue(s) at 1 (integrators: a \
              position that a held input deviation keeps moving)"
