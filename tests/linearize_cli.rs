@@ -6,6 +6,13 @@ fn ves() -> Command {
     Command::new(env!("CARGO_BIN_EXE_ves"))
 }
 
+/// Runs `ves linearize ARGS`, which must fail; its stderr.
+fn refused(args: &[&str]) -> String {
+    let r = ves().arg("linearize").args(args).output().unwrap();
+    assert!(!r.status.success(), "{args:?} accepted");
+    String::from_utf8_lossy(&r.stderr).to_string()
+}
+
 fn tmp(name: &str) -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!("ves_linearize_cli_{}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
@@ -139,11 +146,6 @@ fn rig_system_model_is_the_slot_plant_at_the_endoscope_operating_point() {
 
 #[test]
 fn rig_refusals_name_what_is_wrong() {
-    let run = |args: &[&str]| {
-        let r = ves().arg("linearize").args(args).output().unwrap();
-        assert!(!r.status.success(), "{args:?} accepted");
-        String::from_utf8_lossy(&r.stderr).to_string()
-    };
     let out = tmp("y.json");
     let out = out.to_str().unwrap();
     let base = ["--case", "fig12", "--at", "1", "--rig", "--out", out];
@@ -151,18 +153,18 @@ fn rig_refusals_name_what_is_wrong() {
         base.iter().chain(extra).map(|s| s.to_string()).collect()
     };
     let args = with(&["--outputs", "scope_force"]);
-    let e = run(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    let e = refused(&args.iter().map(String::as_str).collect::<Vec<_>>());
     assert!(
         e.contains("Rig.<VesRig output> or Endoscope.<VesEndoscope output>"),
         "{e}"
     );
     let args = with(&["--outputs", "Rig.scope_speed"]);
-    let e = run(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    let e = refused(&args.iter().map(String::as_str).collect::<Vec<_>>());
     assert!(e.contains("unknown rig output \"scope_speed\""), "{e}");
     let args = with(&["--inputs", "thrust_force"]);
-    let e = run(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    let e = refused(&args.iter().map(String::as_str).collect::<Vec<_>>());
     assert!(e.contains("unknown --rig input \"thrust_force\""), "{e}");
-    let e = run(&[
+    let e = refused(&[
         "--case",
         "fig12",
         "--at",
@@ -177,14 +179,9 @@ fn rig_refusals_name_what_is_wrong() {
 
 #[test]
 fn refusals_name_what_is_wrong() {
-    let run = |args: &[&str]| {
-        let r = ves().arg("linearize").args(args).output().unwrap();
-        assert!(!r.status.success(), "{args:?} accepted");
-        String::from_utf8_lossy(&r.stderr).to_string()
-    };
     let out = tmp("x.json");
     let out = out.to_str().unwrap();
-    let e = run(&[
+    let e = refused(&[
         "--case",
         "fig12",
         "--at",
@@ -195,12 +192,12 @@ fn refusals_name_what_is_wrong() {
         out,
     ]);
     assert!(e.contains("unknown output \"handle_forse\""), "{e}");
-    let e = run(&[
+    let e = refused(&[
         "--case", "fig12", "--at", "0.1", "--inputs", "depth", "--out", out,
     ]);
     assert!(e.contains("unknown input \"depth\""), "{e}");
-    let e = run(&["--case", "fig12", "--at", "1000", "--out", out]);
+    let e = refused(&["--case", "fig12", "--at", "1000", "--out", out]);
     assert!(e.contains("--at 1000 s is outside"), "{e}");
-    let e = run(&["--case", "fig12", "--at", "0.1", "--out", "model.txt"]);
+    let e = refused(&["--case", "fig12", "--at", "0.1", "--out", "model.txt"]);
     assert!(e.contains(".json, .npz or .mat"), "{e}");
 }
