@@ -233,10 +233,13 @@ impl Recorder {
     /// Writes the picture to `path`.
     pub fn write_png(&self, path: &Path, stats: &RunStats) -> Result<()> {
         init_fonts();
+        // A deformable colon is drawn where it is at the last snapshot (a rigid one stays).
+        let end = self.snapshots.last();
+        let moved = end.and_then(|f| self.tube.moved(&f.colon_nodes));
         let tr = Trace {
             name: self.name.clone(),
             frames: self.snapshots.clone(),
-            tube: self.tube.clone(),
+            tube: moved.clone().unwrap_or_else(|| self.tube.clone()),
             scope_radius: self.scope_radius,
             steps: stats.steps,
             stats: Default::default(),
@@ -248,7 +251,9 @@ impl Recorder {
             DriveMode::Force => "force-driven",
             DriveMode::Motion => "motion-driven",
         };
-        let title = format!("{}  ({mode}, {:.1} s)", self.name, self.duration);
+        // The run's own length: a scripted expert ends the run before the scenario's duration.
+        let ran = self.samples.last().map_or(self.duration, |s| s.t);
+        let title = format!("{}  ({mode}, {ran:.1} s)", self.name);
         let (band, body) = root.split_vertically(TITLE_HEIGHT);
         band.draw(&Text::new(
             title,
@@ -289,14 +294,14 @@ impl Recorder {
                 label,
             })
             .collect();
-        draw_snapshots(
-            &right,
-            &tr,
-            &snaps,
-            p,
-            &style,
-            "The scope in the colon (red: wall forces at the end)",
-        )?;
+        let title = match (&moved, end) {
+            (Some(_), Some(f)) => format!(
+                "The scope in the colon as it lies at t = {:.1} s (red: wall forces then)",
+                f.t
+            ),
+            _ => "The scope in the colon (red: wall forces at the end)".to_string(),
+        };
+        draw_snapshots(&right, &tr, &snaps, p, &style, &title)?;
         root.present()
             .map_err(perr)
             .with_context(|| format!("cannot write {}", path.display()))?;
