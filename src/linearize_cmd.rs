@@ -8,6 +8,11 @@
 //! Files (all carry the same data; matrices row-major in JSON, as arrays in `.npz`/`.mat`):
 //! `dt` [s], `time` [s], `A` (n×n), `B` (n×m), `C` (p×n), `D` (p×m), `u0` (m), `y0` (p),
 //! `x0` (n), `inputs`/`outputs` (names), `input_units`/`output_units`.
+//! With `--rig`: the plant of VesRigSystem's controller slot — the rig's model
+//! ([`ves_device_bridge::linear`]) beside the endoscope's, driven by force as the system
+//! drives it, at the system's communication step; names `Rig.<variable>` and
+//! `Endoscope.<variable>`, A block-diagonal (the file's `blocks` give the state counts),
+//! plus `notes` on the operating point.
 //! `.npz`: one `.npy` per name (little-endian float64; names as fixed-width unicode), zip
 //! as `numpy.savez` writes it. `.mat`: MATLAB level-5 MAT-file, double matrices and char
 //! matrices (names padded with spaces), readable by `scipy.io.loadmat` and MATLAB.
@@ -264,7 +269,8 @@ fn rig_system(a: &LinearizeArgs, sc: &Scenario, scenario: String) -> Result<Line
     };
     let rig = linearize_rig(&cfg, &op, dt, &rig_out)?;
     let endo_file = LinearFile::endoscope(String::new(), Vec::new(), endo);
-    Ok(compose(scenario, a.at, &inputs, &outputs, &rig, &endo_file))
+    let time = endo_file.time;
+    Ok(compose(scenario, time, &inputs, &outputs, &rig, &endo_file))
 }
 
 /// The block-diagonal plant [Rig; Endoscope] with the chosen inputs and outputs.
