@@ -13,6 +13,14 @@ fmu/endoscope/resources/motion_insertion.toml), VES_SCENARIO (that TOML file).
 3. The nonlinear co-simulation FMU's response to a 1 % insertion step at the operating
    point (t = 9 s, in the bend; the inputs then held) is predicted by the linear model
    within 5 % of the largest change of each output over 0.5 s.
+4. The rig's model (`ves linearize --rig`, fig12 at 2 s: the scope moving at ~1 cm/s under
+   a 1 N push) against the insertion axis the controller design assumes
+   (tests/python/controller/design.py's constants, derived by hand from rig.toml): motor
+   voltage -> scope speed v/V = k_t J / ((R + L s)(m s + b_m) + k_t k_e J^2) with the hand's
+   push held, J the motor speed per scope speed, m the scope plus reflected roller and motor
+   inertia, b_m the motor's reflected viscous friction; its zero-order-hold discretization at
+   1 ms, advanced one step (the model's y_k is what the FMU reports at t_(k+1)). Frequency
+   responses from 0.1 to 200 Hz: magnitude within 1 %, phase within 1 deg.
 
 Prints the measured figures; exits non-zero if a check failed.
 """
@@ -143,5 +151,41 @@ for i, name in enumerate(OUTPUTS):
     err = np.abs(dy[:, i] - pred[:, i]).max() / scale
     check(err <= 0.05, f"{name}: FMU response to a 1 % step predicted within {100 * err:.2f} % "
           f"of its largest change {scale:.4e}")
+
+# 4. The rig's model against the design's analytic insertion axis.
+import math  # noqa: E402
+
+import control  # noqa: E402
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "controller"))
+import design  # noqa: E402
+
+root = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
+rig_out = os.path.join(tmp, "rig.npz")
+r = subprocess.run([VES, "linearize", "--case", "fig12", "--at", "2", "--rig",
+                    "--inputs", "Rig.motor_voltage[1]", "--outputs", "Rig.scope_velocity",
+                    "--out", rig_out], capture_output=True, text=True)
+check(r.returncode == 0, f"ves linearize --rig ({r.stderr.strip()[:200]})")
+if r.returncode == 0:
+    z = np.load(rig_out)
+    h = float(z["dt"])
+    ves_rig = control.ss(z["A"], z["B"], z["C"], z["D"], h)
+    rc = design.rig_constants(os.path.join(root, "device-bridge", "rig.toml"))
+    mo = rc["motors"][0]
+    R, L = mo["resistance_ohm"], mo["inductance_h"]
+    kt, ke = mo["torque_constant_nm_per_a"], mo["back_emf_v_s_per_rad"]
+    J, m, bm = rc["motor_jacobian"][0], rc["mass"][0], rc["motor_damping"][0]
+    axis = control.tf([kt * J], np.polymul([L, R], [m, bm]) + np.array([0.0, 0.0, kt * ke * J * J]))
+    axis_d = control.sample_system(axis, h, method="zoh")
+    worst_mag, worst_phase = 0.0, 0.0
+    for f in [0.1, 0.5, 1, 2, 5, 10, 20, 50, 100, 200]:
+        zf = np.exp(1j * 2 * math.pi * f * h)
+        a = complex(ves_rig(zf))
+        g = complex(axis_d(zf)) * zf
+        worst_mag = max(worst_mag, abs(abs(a) / abs(g) - 1.0))
+        worst_phase = max(worst_phase, abs(math.degrees(np.angle(a / g))))
+    check(worst_mag <= 0.01 and worst_phase <= 1.0,
+          f"rig model (ves linearize --rig) vs the design's insertion axis, 0.1-200 Hz: magnitude "
+          f"within {100 * worst_mag:.3f} %, phase within {worst_phase:.3f} deg")
 
 finish("linearization")
