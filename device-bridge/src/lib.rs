@@ -84,8 +84,8 @@ pub mod fig8;
 #[cfg(feature = "fmu")]
 pub mod fmu;
 pub mod host;
-#[cfg(feature = "fmu")]
 pub mod linear;
+#[cfg(feature = "fmu")]
 pub mod lockstep;
 pub mod mechanism;
 pub mod motor;
