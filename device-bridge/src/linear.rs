@@ -8,7 +8,7 @@
 //!  δx_{k+1} = A δx_k + B δu_k,   δy_k = C δx_k + D δu_k      central differences at (x*, u*)
 //! ```
 //!
-//! * x: [`Rig::continuous_state`] ([`STATE_NAMES`]: scope depth and roll, the six
+//! * x: [`Rig::continuous_state`] ([`STATE_NAMES`](crate::mechanism::STATE_NAMES): scope depth and roll, the six
 //!   generalised velocities, the carrier angles, the motor currents). Held at the operating
 //!   point's: the rollers' stick/slip flags, the friction solver's warm start.
 //! * u: [`INPUTS`] — the motor voltages and the hand's push and twist, named as VesRig's
@@ -30,7 +30,7 @@
 use crate::config::RigConfig;
 use crate::error::{BridgeError, Result};
 use crate::mechanism::ScopeState;
-use crate::mechanism::{N_STATES, STATE_NAMES};
+use crate::mechanism::N_STATES;
 use crate::motor::DcMotor;
 use crate::plant::{HandSource, Plant, REAL_OUTPUTS};
 use crate::roller::{ScopeRates, Wrench};
@@ -48,7 +48,7 @@ pub const INPUTS: [(&str, &str); 4] = [
 /// Central-difference half-steps of the inputs: 0.1 mV, 0.1 mV, 0.1 mN, 1 µN·m.
 pub const INPUT_DELTA: [f64; 4] = [1e-4, 1e-4, 1e-4, 1e-6];
 
-/// Central-difference half-steps of the states ([`STATE_NAMES`]): 0.1 µm and 0.1 µrad for
+/// Central-difference half-steps of the states ([`STATE_NAMES`](crate::mechanism::STATE_NAMES)): 0.1 µm and 0.1 µrad for
 /// positions, 1 µm/s and 10 µrad/s for speeds, 10 µA for currents.
 pub const STATE_DELTA: [f64; N_STATES] = [
     1e-7, 1e-7, 1e-6, 1e-5, 1e-5, 1e-5, 1e-5, 1e-5, 1e-7, 1e-7, 1e-5, 1e-5,
@@ -88,7 +88,7 @@ pub struct RigLinearModel {
     pub output_units: Vec<String>,
     /// Their operating values y* = g(x*, u*).
     pub y0: Vec<f64>,
-    /// The operating state x* ([`STATE_NAMES`]).
+    /// The operating state x* ([`STATE_NAMES`](crate::mechanism::STATE_NAMES)).
     pub x0: Vec<f64>,
     /// A (n×n).
     pub a: Vec<Vec<f64>>,
@@ -318,28 +318,39 @@ pub fn linearize_rig(
     let mut b = vec![vec![0.0; m]; n];
     let mut c = vec![vec![0.0; n]; q];
     let mut d = vec![vec![0.0; m]; q];
+    // Column j of [A; C] or [B; D]: central difference of the probes at (xp, up) and (xm, um).
+    let column = |(xp, up), (xm, um), delta: f64| {
+        let ((fp, gp), (fm, gm)) = (probe(&xp, &up), probe(&xm, &um));
+        let diff = |p: &[f64], m: &[f64]| -> Vec<f64> {
+            p.iter()
+                .zip(m)
+                .map(|(a, b)| (a - b) / (2.0 * delta))
+                .collect()
+        };
+        (diff(&fp, &fm), diff(&gp, &gm))
+    };
     for j in 0..n {
         let (mut xp, mut xm) = (x0, x0);
         xp[j] += STATE_DELTA[j];
         xm[j] -= STATE_DELTA[j];
-        let ((fp, gp), (fm, gm)) = (probe(&xp, &u0), probe(&xm, &u0));
+        let (f, g) = column((xp, u0), (xm, u0), STATE_DELTA[j]);
         for i in 0..n {
-            a[i][j] = (fp[i] - fm[i]) / (2.0 * STATE_DELTA[j]);
+            a[i][j] = f[i];
         }
         for i in 0..q {
-            c[i][j] = (gp[i] - gm[i]) / (2.0 * STATE_DELTA[j]);
+            c[i][j] = g[i];
         }
     }
     for j in 0..m {
         let (mut up, mut um) = (u0, u0);
         up[j] += INPUT_DELTA[j];
         um[j] -= INPUT_DELTA[j];
-        let ((fp, gp), (fm, gm)) = (probe(&x0, &up), probe(&x0, &um));
+        let (f, g) = column((x0, up), (x0, um), INPUT_DELTA[j]);
         for i in 0..n {
-            b[i][j] = (fp[i] - fm[i]) / (2.0 * INPUT_DELTA[j]);
+            b[i][j] = f[i];
         }
         for i in 0..q {
-            d[i][j] = (gp[i] - gm[i]) / (2.0 * INPUT_DELTA[j]);
+            d[i][j] = g[i];
         }
     }
     Ok(RigLinearModel {
@@ -357,12 +368,4 @@ pub fn linearize_rig(
         d,
         notes,
     })
-}
-
-/// Names and units of the model's states.
-pub fn state_names() -> Vec<(String, String)> {
-    STATE_NAMES
-        .iter()
-        .map(|(n, u)| ((*n).to_owned(), (*u).to_owned()))
-        .collect()
 }
