@@ -8,7 +8,7 @@
 //!  δx_{k+1} = A δx_k + B δu_k,   δy_k = C δx_k + D δu_k      central differences at (x*, u*)
 //! ```
 //!
-//! * x: [`Rig::continuous_state`] ([`STATE_NAMES`](crate::mechanism::STATE_NAMES): scope depth and roll, the six
+//! * x: [`Rig::continuous_state`](crate::Rig::continuous_state) ([`STATE_NAMES`](crate::mechanism::STATE_NAMES): scope depth and roll, the six
 //!   generalised velocities, the carrier angles, the motor currents). Held at the operating
 //!   point's: the rollers' stick/slip flags, the friction solver's warm start.
 //! * u: [`INPUTS`] — the motor voltages and the hand's push and twist, named as VesRig's
