@@ -235,6 +235,13 @@ pub fn run(
         "solver        {:.1} iterations/step, {} almost-solved, {} halved retries (solver), {} energy retries, {} accepted steps that gained energy",
         s.mean_iterations, s.almost_solved, s.retries, s.energy_retries, s.energy_gain_steps
     )?;
+    let st = runner.sim.stats();
+    writeln!(
+        o,
+        "program       {} changes of the set of posed contact slots, {} solves redone for {} \
+         left-out slots the solution violated ({} solves in all)",
+        st.slot_set_changes, st.slot_resolves, st.slot_misses, st.solves
+    )?;
     writeln!(
         o,
         "wall time     {:.3} s, real-time factor {:.2}",

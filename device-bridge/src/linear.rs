@@ -263,8 +263,11 @@ pub fn settle(
             o.v_m_s, op.velocity_m_s
         ));
     }
+    // A shaft held by its Coulomb friction row is at rest to the mechanism solver's round-off
+    // (1e-31 rad/s measured on the fig12 operating point), far below any speed it can drive.
+    const AT_REST_RAD_S: f64 = 1e-12;
     for (k, unit) in ["linear", "rotary"].iter().enumerate() {
-        if o.motor_speed_rad_s[k] == 0.0 {
+        if o.motor_speed_rad_s[k].abs() <= AT_REST_RAD_S {
             notes.push(format!(
                 "the {unit} motor is at rest at the operating point: its Coulomb friction \
                  ({} N.m) holds small signals, so its channel is that of a stuck shaft",

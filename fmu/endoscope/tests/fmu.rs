@@ -470,8 +470,10 @@ fn solver_failure_is_discard() {
     let dir = std::env::temp_dir().join(format!("ves-fmu-discard-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let p = dir.join("one_iteration.toml");
+    // Every slot posed (Fig. 12 starts clear of the wall, and the handle's equality rows alone
+    // are solved in one iteration).
     let text = format!(
-        "{}\n[solver]\nmax_iterations = 1\n",
+        "{}\n[solver]\nmax_iterations = 1\nprune_slots = false\n",
         ves_physics::scenario::FIG12_SCENARIO_TOML
             .split("[solver]")
             .next()

@@ -18,39 +18,15 @@ use std::sync::atomic::Ordering;
 use std::time::Instant;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use ves_physics::scenario::{AnchorSpec, CentrelineSpec, ColonBodySpec, RadiusSpec, TetherSpec};
-use ves_physics::{DriveInputs, DriveMode, Scenario, Schedule, Simulation};
+use ves_physics::scenario::{AnchorSpec, ColonBodySpec, TetherSpec};
+use ves_physics::{DriveInputs, Scenario, Schedule, Simulation};
 
 #[path = "../tests/support/counting.rs"]
 mod counting;
 use counting::{COUNT, ON};
-
-/// The curved-colon benchmark scenario with `segments` segments.
-fn curved(segments: usize) -> Scenario {
-    let mut sc = Scenario::default_fig12();
-    sc.internal_step = 0.002;
-    sc.scope.length = 1.0;
-    sc.scope.segments = segments;
-    sc.scope.grading = 1.0;
-    sc.colon.centreline = CentrelineSpec::Spline {
-        points: vec![
-            [0.0, 0.0, 0.0],
-            [0.15, 0.0, 0.0],
-            [0.3, 0.08, 0.0],
-            [0.35, 0.22, 0.03],
-            [0.25, 0.35, 0.05],
-            [0.1, 0.4, 0.03],
-            [0.0, 0.5, 0.0],
-            [0.05, 0.65, -0.02],
-            [0.2, 0.7, 0.0],
-        ],
-    };
-    sc.colon.radius = RadiusSpec::Constant { value: 0.007 };
-    sc.drive.mode = DriveMode::Motion;
-    sc.drive.initial_depth = 0.8;
-    sc.drive.insertion = Schedule::Constant { value: 0.8 };
-    sc
-}
+#[path = "../tests/support/scenes.rs"]
+mod scenes;
+use scenes::curved;
 
 /// The curved colon of [`curved`] made deformable: `elements` beam elements (EI and EA of
 /// the second source document's colon), anchored over 0–0.1 m, tethered beyond (200 N/m²,

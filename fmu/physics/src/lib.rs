@@ -104,7 +104,12 @@
 //! on the tip, so the sparsity pattern never changes and every step only updates P, q, A, b
 //! (presolve and zero dropping off) — with a deformable colon, while every contact's colon
 //! element stays within its slot's window of three colon nodes (a contact moving on along the
-//! colon re-centres its window and the pattern is rebuilt once: `SolverStats::relayouts`); the problem is non-dimensionalized by Jacobi scaling
+//! colon re-centres its window and the pattern is rebuilt once: `SolverStats::relayouts`).
+//! Clarabel is given the program restricted to the slots near the wall (`solver.prune_slots`,
+//! [`contact::slots::is_candidate`]); after each solve every left-out slot is checked against
+//! its cone with zero impulse and a violated one is added and the program solved again, so
+//! the accepted solution is the full program's (`SolverStats::slot_set_changes`,
+//! `slot_resolves`). The problem is non-dimensionalized by Jacobi scaling
 //! (v = Σ ṽ with Σ = diag(H)^{−½}, γ scaled by R_n^{−½}); `AlmostSolved` is accepted and
 //! counted. Each contact is posed as the wall's tangent plane at the start of the step, with
 //! the wall curvature's stiffness in H; a contact that a solve carries through the wall in

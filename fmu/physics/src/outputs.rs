@@ -239,4 +239,14 @@ pub struct SolverStats {
     /// moved along the colon).
     #[serde(default)]
     pub relayouts: u64,
+    /// Changes of the set of contact slots in the program (each one a new Clarabel solver;
+    /// see [`crate::contact::slots::CANDIDATE_GAP`]).
+    #[serde(default)]
+    pub slot_set_changes: u64,
+    /// Left-out slots that the solution violated (added back).
+    #[serde(default)]
+    pub slot_misses: u64,
+    /// Solves redone because the solution violated left-out slots (included in `solves`).
+    #[serde(default)]
+    pub slot_resolves: u64,
 }

@@ -567,6 +567,11 @@ pub struct SolverSpec {
     /// Relative slip speed [m/s] below which a sliding contact re-sticks.
     #[serde(default = "default_stick_speed")]
     pub stick_speed: f64,
+    /// Leave the contact slots clear of the wall out of the conic program (and add back any
+    /// that the solution then violates): the same solution, to the solver's tolerance, from
+    /// a smaller program. `false` poses every slot at every solve.
+    #[serde(default = "default_prune_slots")]
+    pub prune_slots: bool,
 }
 
 fn default_sigma() -> f64 {
@@ -578,6 +583,9 @@ fn default_max_iter() -> u32 {
 fn default_stick_speed() -> f64 {
     1e-4
 }
+fn default_prune_slots() -> bool {
+    true
+}
 
 impl Default for SolverSpec {
     fn default() -> Self {
@@ -586,6 +594,7 @@ impl Default for SolverSpec {
             fixed_point_passes: 0,
             max_iterations: default_max_iter(),
             stick_speed: default_stick_speed(),
+            prune_slots: default_prune_slots(),
         }
     }
 }

@@ -160,6 +160,8 @@ pub(crate) struct Workspace {
     pub hv: Vec<f64>,
     /// Acary–Cadoux shift of each slot's target normal velocity.
     pub vhat_shift: Vec<f64>,
+    /// Slots in the step's program (the others are checked after each solve).
+    pub included: Vec<bool>,
     pub step_backup: State,
     pub guard_backup: State,
     pub pending_sliding: Vec<bool>,
@@ -323,6 +325,7 @@ impl Simulation {
             jt_gamma: vec![0.0; n_v],
             hv: vec![0.0; n_v],
             vhat_shift: vec![0.0; n_slots],
+            included: vec![true; n_slots],
             step_backup: State::default(),
             guard_backup: State::default(),
             pending_sliding: Vec::new(),
@@ -738,7 +741,7 @@ impl Simulation {
     /// cross-checking with an independent solver.
     #[must_use]
     pub fn last_problem(&self) -> ConicProblem {
-        ConicProblem::capture(&self.layout, &self.ws.program, &self.ws.solver)
+        ConicProblem::capture(&self.layout, &self.ws.solver)
     }
 
     // ---- model-exchange view ------------------------------------------------------------

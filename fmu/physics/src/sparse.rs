@@ -38,7 +38,7 @@ impl PatternBuilder {
 }
 
 /// A frozen CSC pattern.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct Pattern {
     pub m: usize,
     pub n: usize,
@@ -102,6 +102,48 @@ pub fn scatter_upper(nz: &mut [f64], idx: &[usize], k: &[f64], scale: f64) {
     }
 }
 
+/// The sub-matrix of `p` on the kept rows and columns, with the `nzval` index in `p` of each
+/// of its entries (a gather map). `rows` and `cols` list the kept indices in increasing order;
+/// the sub-matrix numbers them 0, 1, … in that order, so sorted columns stay sorted and an
+/// upper triangle stays an upper triangle. `row_map` is scratch (length `p.m`).
+#[must_use]
+pub fn restrict(
+    p: &Pattern,
+    rows: &[usize],
+    cols: &[usize],
+    row_map: &mut Vec<usize>,
+) -> (Pattern, Vec<usize>) {
+    debug_assert!(rows.windows(2).all(|w| w[0] < w[1]) && cols.windows(2).all(|w| w[0] < w[1]));
+    row_map.clear();
+    row_map.resize(p.m, usize::MAX);
+    for (new, &old) in rows.iter().enumerate() {
+        row_map[old] = new;
+    }
+    let mut colptr = Vec::with_capacity(cols.len() + 1);
+    let mut rowval = Vec::new();
+    let mut gather = Vec::new();
+    colptr.push(0);
+    for &c in cols {
+        for k in p.colptr[c]..p.colptr[c + 1] {
+            let r = row_map[p.rowval[k]];
+            if r != usize::MAX {
+                rowval.push(r);
+                gather.push(k);
+            }
+        }
+        colptr.push(rowval.len());
+    }
+    (
+        Pattern {
+            m: rows.len(),
+            n: cols.len(),
+            colptr,
+            rowval,
+        },
+        gather,
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -121,5 +163,28 @@ mod tests {
             let r = &p.rowval[p.colptr[c]..p.colptr[c + 1]];
             assert!(r.windows(2).all(|w| w[0] < w[1]));
         }
+    }
+
+    #[test]
+    fn restriction_keeps_the_entries_of_kept_rows_and_columns() {
+        // Dense 4×4 upper triangle; keep rows and columns {0, 2, 3}.
+        let mut b = PatternBuilder::default();
+        add_upper_block(&mut b, &[0, 1, 2, 3]);
+        let p = b.build(4, 4);
+        let nz: Vec<f64> = (0..p.nnz()).map(|k| k as f64).collect();
+        let mut scratch = Vec::new();
+        let (q, gather) = restrict(&p, &[0, 2, 3], &[0, 2, 3], &mut scratch);
+        assert_eq!((q.m, q.n, q.nnz()), (3, 3, 6));
+        for c in 0..3 {
+            for k in q.colptr[c]..q.colptr[c + 1] {
+                let (r, old_r, old_c) = (q.rowval[k], [0, 2, 3][q.rowval[k]], [0, 2, 3][c]);
+                assert!(r <= c, "still upper triangular");
+                assert_eq!(nz[gather[k]], nz[p.index(old_r, old_c)]);
+            }
+        }
+        // Keeping everything is the identity.
+        let (full, g) = restrict(&p, &[0, 1, 2, 3], &[0, 1, 2, 3], &mut scratch);
+        assert_eq!(full, p);
+        assert_eq!(g, (0..p.nnz()).collect::<Vec<_>>());
     }
 }

@@ -239,6 +239,7 @@ impl Simulation {
         self.update_slots();
         self.assemble_forces(h, inputs);
         self.ws.vhat_shift.iter_mut().for_each(|v| *v = 0.0);
+        self.select_slots(h);
         let mut refinements = 0;
         let mut pass = 0;
         while pass <= passes {
@@ -352,11 +353,55 @@ impl Simulation {
         assemble::assemble(&inp, &mut ws.slots, &mut ws.program);
     }
 
-    /// Solves the assembled program; the velocities go to `state.v`.
+    /// The slots that the step's program starts with ([`slots::is_candidate`], from the
+    /// velocities at the start of the step); every slot if pruning is off.
+    fn select_slots(&mut self, h: f64) {
+        let prune = self.scenario.solver.prune_slots;
+        for sl in 0..self.layout.n_slots {
+            let keep = !prune || {
+                let (un, ut1, ut2) = self.slot_velocity(sl);
+                slots::is_candidate(&self.ws.slots[sl], un, ut1.hypot(ut2), h)
+            };
+            self.ws.included[sl] = keep;
+        }
+    }
+
+    /// Solves the assembled program with the included slots, adds every left-out slot that
+    /// the solution violates and solves again until none is: the velocities (those of the
+    /// program with every slot) go to `state.v`.
     fn solve(&mut self) -> Result<(), StepError> {
+        loop {
+            let before = self.ws.solver.rebuilds();
+            let r = self.solve_included();
+            self.stats.slot_set_changes += self.ws.solver.rebuilds() - before;
+            r?;
+            let mut missed = 0;
+            for sl in 0..self.layout.n_slots {
+                if self.ws.included[sl] {
+                    continue;
+                }
+                let (un, ut1, ut2) = self.slot_velocity(sl);
+                if slots::excluded_slot_violates(&self.ws.slots[sl], un, ut1, ut2) {
+                    self.ws.included[sl] = true;
+                    missed += 1;
+                }
+            }
+            if missed == 0 {
+                return Ok(());
+            }
+            self.stats.slot_misses += missed;
+            self.stats.slot_resolves += 1;
+        }
+    }
+
+    /// One solve of the assembled program with the included slots.
+    fn solve_included(&mut self) -> Result<(), StepError> {
         self.stats.solves += 1;
         let time = self.state.time;
-        let r = self.ws.solver.solve(&self.layout, &self.ws.program);
+        let r = self
+            .ws
+            .solver
+            .solve(&self.layout, &self.ws.program, &self.ws.included);
         match r {
             Ok(sol) => {
                 self.ws.iters_this_step += sol.iterations;

@@ -196,6 +196,9 @@ fn full_length_insertion_is_smooth_and_injects_no_energy() {
 fn solver_failure_returns_a_typed_error_and_leaves_the_state() {
     let mut sc = Scenario::default_fig12();
     sc.solver.max_iterations = 1;
+    // Every slot posed: the first step of Fig. 12 has none near the wall, and a program of
+    // the handle's equality rows alone is solved in one iteration.
+    sc.solver.prune_slots = false;
     let mut sim = Simulation::new(&sc).unwrap();
     let before = sim.state().clone();
     match sim.step_scripted(sc.internal_step) {

@@ -181,6 +181,7 @@ pub fn assemble(inp: &AssemblyInputs<'_>, slots: &mut [SlotGeom], prog: &mut Con
         } else {
             g.law.target_normal_velocity(FAR_GAP, h)
         };
+        slots[sl].vhat_n = vhat_n;
         let r0 = n_eq + 3 * sl;
         prog.b[r0] = -e * vhat_n;
         prog.b[r0 + 1] = 0.0;

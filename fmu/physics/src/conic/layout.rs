@@ -16,8 +16,10 @@
 //! tangentially.
 //!
 //! Every entry that can ever be nonzero is declared once here, so a step only writes values
-//! (`nzval`) at precomputed indices: no allocation, no search, and Clarabel's symbolic
-//! factorisation is reused by every data update.
+//! (`nzval`) at precomputed indices: no allocation, no search. Clarabel receives the program
+//! restricted to the slots near the wall ([`crate::conic::solve::Restriction`], a gather from
+//! this layout); its symbolic factorisation is reused by every data update until that set of
+//! slots changes.
 
 use crate::sparse::{add_upper_block, upper_block_indices, Pattern, PatternBuilder};
 

@@ -16,7 +16,7 @@ pub mod solve;
 use serde::{Deserialize, Serialize};
 
 pub use layout::Layout;
-pub use solve::{ConicProgram, ConicSolver, Solution, SolveFailure};
+pub use solve::{ConicProgram, ConicSolver, Restriction, Solution, SolveFailure};
 
 /// A conic program as posed to Clarabel: minimize ½xᵀPx + qᵀx s.t. b − Ax ∈ K, with K =
 /// {0}^zero_cone × SOC(3)^soc3_cones; P upper-triangular CSC. Includes Clarabel's solution.
@@ -43,23 +43,25 @@ pub struct ConicProblem {
 }
 
 impl ConicProblem {
-    /// The program `prog` on `layout` with the last solution of `solver`.
+    /// The program of `solver`'s last solve (`prog` on `layout`, restricted to its included
+    /// slots) with that solve's solution.
     #[must_use]
-    pub fn capture(layout: &Layout, prog: &ConicProgram, solver: &ConicSolver) -> ConicProblem {
+    pub fn capture(layout: &Layout, solver: &ConicSolver) -> ConicProblem {
         let raw = solver.raw();
+        let r = solver.restriction();
         ConicProblem {
-            n: layout.p_pat.n,
-            m: layout.a_pat.m,
-            p_colptr: layout.p_pat.colptr.clone(),
-            p_rowval: layout.p_pat.rowval.clone(),
-            p_nzval: prog.p_nz.clone(),
-            q: prog.q.clone(),
-            a_colptr: layout.a_pat.colptr.clone(),
-            a_rowval: layout.a_pat.rowval.clone(),
-            a_nzval: prog.a_nz.clone(),
-            b: prog.b.clone(),
+            n: r.p_pat.n,
+            m: r.a_pat.m,
+            p_colptr: r.p_pat.colptr.clone(),
+            p_rowval: r.p_pat.rowval.clone(),
+            p_nzval: r.p_nz.clone(),
+            q: r.q.clone(),
+            a_colptr: r.a_pat.colptr.clone(),
+            a_rowval: r.a_pat.rowval.clone(),
+            a_nzval: r.a_nz.clone(),
+            b: r.b.clone(),
             zero_cone: layout.n_eq,
-            soc3_cones: layout.n_slots,
+            soc3_cones: r.slot_of.len(),
             x: raw.map(|r| r.0.to_vec()).unwrap_or_default(),
             z: raw.map(|r| r.1.to_vec()).unwrap_or_default(),
             objective: raw.map(|r| r.2).unwrap_or(f64::NAN),

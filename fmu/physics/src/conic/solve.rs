@@ -15,6 +15,7 @@ use clarabel::solver::{
 
 use crate::conic::layout::Layout;
 use crate::outputs::SolveStatus;
+use crate::sparse::{restrict, Pattern};
 
 /// The data of one conic program on a [`Layout`], in Clarabel's scaled form: minimize
 /// ½zᵀPz + qᵀz subject to b − Az ∈ {0}^n_eq × SOC(3)^n_slots, with z = Σ⁻¹ z_phys.
@@ -82,10 +83,82 @@ pub enum SolveFailure {
     Setup(String),
 }
 
+/// The program as posed to Clarabel: the [`ConicProgram`] restricted to the slots that are
+/// included in it (every velocity, the equality rows, and the variables and rows of the
+/// included slots), with the gather maps from the full program. Rebuilt (and Clarabel's
+/// symbolic factorisation with it) only when the set of included slots changes.
+#[derive(Debug, Clone, Default)]
+pub struct Restriction {
+    /// Included slots (the key of this restriction).
+    pub included: Vec<bool>,
+    /// The full slot index of each included slot, in order.
+    pub slot_of: Vec<usize>,
+    pub p_pat: Pattern,
+    pub a_pat: Pattern,
+    /// Full-program index of every restricted entry / variable / row.
+    p_gather: Vec<usize>,
+    a_gather: Vec<usize>,
+    z_keep: Vec<usize>,
+    rows_keep: Vec<usize>,
+    /// The restricted data of the last solve.
+    pub p_nz: Vec<f64>,
+    pub q: Vec<f64>,
+    pub a_nz: Vec<f64>,
+    pub b: Vec<f64>,
+}
+
+impl Restriction {
+    fn build(layout: &Layout, included: &[bool]) -> Restriction {
+        let n_v = layout.n_v;
+        let slot_of: Vec<usize> = (0..layout.n_slots).filter(|&sl| included[sl]).collect();
+        let mut z_keep: Vec<usize> = (0..n_v).collect();
+        let mut rows_keep: Vec<usize> = (0..layout.n_eq).collect();
+        for &sl in &slot_of {
+            z_keep.extend((0..3).map(|c| n_v + 3 * sl + c));
+            rows_keep.extend((0..3).map(|c| layout.n_eq + 3 * sl + c));
+        }
+        let mut scratch = Vec::new();
+        let (p_pat, p_gather) = restrict(&layout.p_pat, &z_keep, &z_keep, &mut scratch);
+        let (a_pat, a_gather) = restrict(&layout.a_pat, &rows_keep, &z_keep, &mut scratch);
+        Restriction {
+            included: included.to_vec(),
+            slot_of,
+            p_nz: vec![0.0; p_gather.len()],
+            q: vec![0.0; z_keep.len()],
+            a_nz: vec![0.0; a_gather.len()],
+            b: vec![0.0; rows_keep.len()],
+            p_pat,
+            a_pat,
+            p_gather,
+            a_gather,
+            z_keep,
+            rows_keep,
+        }
+    }
+
+    fn gather(&mut self, prog: &ConicProgram) {
+        for (d, &k) in self.p_nz.iter_mut().zip(&self.p_gather) {
+            *d = prog.p_nz[k];
+        }
+        for (d, &k) in self.a_nz.iter_mut().zip(&self.a_gather) {
+            *d = prog.a_nz[k];
+        }
+        for (d, &k) in self.q.iter_mut().zip(&self.z_keep) {
+            *d = prog.q[k];
+        }
+        for (d, &k) in self.b.iter_mut().zip(&self.rows_keep) {
+            *d = prog.b[k];
+        }
+    }
+}
+
 /// Owns the Clarabel solver and the unscaled solution buffers (the workspace of the solve).
 pub struct ConicSolver {
     solver: Option<DefaultSolver<f64>>,
     max_iterations: u32,
+    restriction: Restriction,
+    /// Times the restriction (and the solver with it) was rebuilt.
+    rebuilds: u64,
     v: Vec<f64>,
     impulses: Vec<[f64; 3]>,
 }
@@ -95,6 +168,7 @@ impl std::fmt::Debug for ConicSolver {
         f.debug_struct("ConicSolver")
             .field("built", &self.solver.is_some())
             .field("max_iterations", &self.max_iterations)
+            .field("included_slots", &self.restriction.slot_of.len())
             .finish()
     }
 }
@@ -106,6 +180,8 @@ impl ConicSolver {
         ConicSolver {
             solver: None,
             max_iterations,
+            restriction: Restriction::default(),
+            rebuilds: 0,
             v: vec![0.0; layout.n_v],
             impulses: vec![[0.0; 3]; layout.n_slots],
         }
@@ -137,40 +213,58 @@ impl ConicSolver {
             .expect("valid Clarabel settings")
     }
 
-    /// Solves `prog` (on `layout`).
+    /// Solves `prog` (on `layout`) restricted to the slots with `included[sl]`: the others are
+    /// left out of the program and get zero impulse (the caller checks that this is the
+    /// solution of the full program, see [`crate::contact::slots::excluded_violations`]).
     pub fn solve(
         &mut self,
         layout: &Layout,
         prog: &ConicProgram,
+        included: &[bool],
     ) -> Result<Solution<'_>, SolveFailure> {
         let t0 = Instant::now();
-        if let Some(s) = self.solver.as_mut() {
-            s.update_P(&prog.p_nz)
-                .and_then(|()| s.update_q(&prog.q))
-                .and_then(|()| s.update_A(&prog.a_nz))
-                .and_then(|()| s.update_b(&prog.b))
+        if self.restriction.included != included {
+            self.restriction = Restriction::build(layout, included);
+            self.solver = None;
+            self.rebuilds += 1;
+        }
+        let settings = self.solver.is_none().then(|| self.settings());
+        let r = &mut self.restriction;
+        r.gather(prog);
+        if let (Some(s), None) = (self.solver.as_mut(), &settings) {
+            s.update_P(&r.p_nz)
+                .and_then(|()| s.update_q(&r.q))
+                .and_then(|()| s.update_A(&r.a_nz))
+                .and_then(|()| s.update_b(&r.b))
                 .map_err(|e| SolveFailure::Setup(e.to_string()))?;
         } else {
             let p = CscMatrix::new(
-                layout.p_pat.m,
-                layout.p_pat.n,
-                layout.p_pat.colptr.clone(),
-                layout.p_pat.rowval.clone(),
-                prog.p_nz.clone(),
+                r.p_pat.m,
+                r.p_pat.n,
+                r.p_pat.colptr.clone(),
+                r.p_pat.rowval.clone(),
+                r.p_nz.clone(),
             );
             let a = CscMatrix::new(
-                layout.a_pat.m,
-                layout.a_pat.n,
-                layout.a_pat.colptr.clone(),
-                layout.a_pat.rowval.clone(),
-                prog.a_nz.clone(),
+                r.a_pat.m,
+                r.a_pat.n,
+                r.a_pat.colptr.clone(),
+                r.a_pat.rowval.clone(),
+                r.a_nz.clone(),
             );
             let mut cones = vec![SupportedConeT::ZeroConeT(layout.n_eq)];
-            for _ in 0..layout.n_slots {
+            for _ in 0..r.slot_of.len() {
                 cones.push(SupportedConeT::SecondOrderConeT(3));
             }
-            let solver = DefaultSolver::new(&p, &prog.q, &a, &prog.b, &cones, self.settings())
-                .map_err(|e| SolveFailure::Setup(e.to_string()))?;
+            let solver = DefaultSolver::new(
+                &p,
+                &r.q,
+                &a,
+                &r.b,
+                &cones,
+                settings.expect("settings are made when the solver is built"),
+            )
+            .map_err(|e| SolveFailure::Setup(e.to_string()))?;
             self.solver = Some(solver);
         }
         let s = self.solver.as_mut().expect("built above");
@@ -201,8 +295,9 @@ impl ConicSolver {
             self.v[k] = prog.sigma[k] * sol.x[k];
         }
         let z = &sol.z;
-        for sl in 0..layout.n_slots {
-            let row = layout.n_eq + 3 * sl;
+        self.impulses.iter_mut().for_each(|g| *g = [0.0; 3]);
+        for (k, &sl) in self.restriction.slot_of.iter().enumerate() {
+            let row = layout.n_eq + 3 * k;
             let e = prog.sigma[n_v + 3 * sl];
             let mu = prog.cone_mu[sl];
             self.impulses[sl] = [e * z[row], mu * e * z[row + 1], mu * e * z[row + 2]];
@@ -222,8 +317,20 @@ impl ConicSolver {
         &self.impulses
     }
 
-    /// Clarabel's raw primal and dual solution and objective of the last solve (scaled), if
-    /// any: for cross-checking with an independent solver.
+    /// The program of the last solve as posed to Clarabel (restricted to its included slots).
+    #[must_use]
+    pub fn restriction(&self) -> &Restriction {
+        &self.restriction
+    }
+
+    /// Times the set of included slots changed (each one a new Clarabel solver).
+    #[must_use]
+    pub fn rebuilds(&self) -> u64 {
+        self.rebuilds
+    }
+
+    /// Clarabel's raw primal and dual solution and objective of the last solve (scaled, on
+    /// [`Self::restriction`]), if any: for cross-checking with an independent solver.
     #[must_use]
     pub fn raw(&self) -> Option<(&[f64], &[f64], f64)> {
         self.solver

@@ -77,6 +77,9 @@ pub struct SlotGeom {
     pub live: bool,
     /// Tangential regularization R_t of the last assembly (physical units).
     pub rt: f64,
+    /// Target normal velocity v̂_n of the last assembly (physical units, Acary–Cadoux shift
+    /// included): the slot's cone is u_n + R_n γ_n − v̂_n ≥ μ‖u_t + R_t γ_t‖.
+    pub vhat_n: f64,
     /// Axial force on the contact point from the law's variation along the tube [N]
     /// (−½ dK/ds φ² ∇s; non-zero in the anal funnel).
     pub blend_force: V3,
@@ -309,6 +312,41 @@ fn set_wall(
         &t2,
     );
     g.live = g.gap < FAR_GAP;
+}
+
+/// A slot this close to the wall [m] is always in the step's program. Further away, it is
+/// in the program only if [`APPROACH_SAFETY`] times its relative velocity of the last step
+/// would violate its cone (u_n − μ‖u_t‖ below the law's target normal velocity v̂_n(φ)).
+/// This only decides what is *tried*: after every solve, [`excluded_slot_violates`] checks
+/// each left-out slot against its cone, and a violated one is added and the program solved
+/// again, so the accepted solution is the solution of the program with every slot (to the
+/// solver's tolerance). The values trade the size of the program against the re-solves,
+/// measured on the adult colonoscopy (`ves run`): 0.2 mm and a factor 2 left 40 re-solves
+/// in 2362 steps (p99 step time 1.88 × median), 0.4 mm and 3 left 6 (1.27 ×, median +2 %),
+/// 1 mm none but a 7 % larger median. Not a physical parameter: results do not depend on it.
+pub const CANDIDATE_GAP: f64 = 4e-4;
+
+/// Factor on a slot's last relative velocity in the candidate test of [`CANDIDATE_GAP`].
+pub const APPROACH_SAFETY: f64 = 3.0;
+
+/// Whether slot geometry `g` goes into the step's program to begin with, given its relative
+/// velocity at the start of the step (normal `u_n`, positive away from the wall, and the
+/// tangential speed `u_t`) and the step `h`.
+#[must_use]
+pub fn is_candidate(g: &SlotGeom, u_n: f64, u_t: f64, h: f64) -> bool {
+    g.live
+        && (g.gap < CANDIDATE_GAP
+            || APPROACH_SAFETY * (u_n - g.law.mu * u_t) < g.law.target_normal_velocity(g.gap, h))
+}
+
+/// Whether a slot left out of the program is violated by the solution: with zero impulse its
+/// cone asks u_n − v̂_n ≥ μ‖u_t‖ of the relative velocity (u_n, u_t1, u_t2). If it holds for
+/// every left-out slot, the solution with their impulses at zero satisfies every optimality
+/// condition of the full program (they are feasible, and zero impulses are complementary to
+/// any slack), so it is that program's solution.
+#[must_use]
+pub fn excluded_slot_violates(g: &SlotGeom, u_n: f64, u_t1: f64, u_t2: f64) -> bool {
+    u_n - g.vhat_n < g.law.mu * u_t1.hypot(u_t2)
 }
 
 /// Geometry of every slot at the start of the step; updates each sample point's warm-start
