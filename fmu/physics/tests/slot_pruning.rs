@@ -1,12 +1,11 @@
 //! Slot pruning (`solver.prune_slots`, on by default) leaves the contact slots clear of the
 //! wall out of the conic program and adds back any that the solution violates. The solution
 //! must be the full program's: from the same state, a step with pruning on and a step with
-//! every slot posed give the same hand force, tip and contact forces to the solver's own
-//! accuracy. That accuracy at Clarabel's tol_gap 1e-12 is ~7e-5 of the hand force (the full
-//! program solved at 1e-12 and at 1e-14 differs by 2.5e-5 N on 0.343 N, the curved scene
-//! after 300 steps); pruning changes them by less (2.0e-6 N there, 5e-8 N when both solve at
-//! 1e-14). Tolerance: 1e-4 of the larger of the hand force, the largest contact force and
-//! 10 mN.
+//! every slot posed give the same hand force, wrench, tip and contact forces to the solver's
+//! own accuracy. Tolerance: 1e-4 of the larger of the hand force, the largest contact force
+//! and 10 mN (measured worst: 1.2e-5 curved, 1.3e-5 adult, 1.4e-8 deformable_bend; before the
+//! right-hand-side normalization of the program the full program alone moved by 7e-5 of the
+//! hand force between Clarabel's gap tolerances 1e-12 and 1e-14), and 1 µm for the tip.
 //!
 //! Scenes: the bench's curved colon (60 segments, tight lumen, 80+ contacts of 121 slots),
 //! the deformable example (`deformable_bend.toml`, colon windows moving), and the first

@@ -127,7 +127,7 @@ pub struct Solution {
 }
 
 /// Re-solves an exported program with Clarabel at tight tolerances (absolute and relative
-/// gap 1e-12), to separate the posing of the program from the accuracy settings of the run.
+/// gap 1e-14), to separate the posing of the program from the accuracy settings of the run.
 pub fn resolve_tight(p: &ConicProblem) -> Result<Solution> {
     use clarabel::algebra::CscMatrix;
     use clarabel::solver::{
@@ -340,7 +340,7 @@ pub fn run(ctx: &Ctx) -> Result<CaseOutput> {
          as met. Impulses are compared in the solver's scaled units (as posed to Clarabel), relative with a norm \
          floor of 1e-6 (programs without contacts). \"Posed program\" re-solves each exported program with Clarabel \
          at 1e-14 gap tolerances; \"as run\" compares with the solution the simulation itself used (the physics \
-         core's settings: absolute and relative gap 1e-12, feasibility 1e-8). Both are held to 1e-5 for objective and \
+         core's settings: right-hand sides normalized, absolute and relative gap 1e-10, feasibility 1e-8). Both are held to 1e-5 for objective and \
          impulses and to 1e-4 for the primal (the least well conditioned part: λ_min(P) ~ 1e-6…1e-4 in the weakly \
          constrained directions of an unloaded scope).",
         python.display()

@@ -17,6 +17,17 @@ use crate::conic::layout::Layout;
 use crate::outputs::SolveStatus;
 use crate::sparse::{restrict, Pattern};
 
+/// Clarabel's duality-gap tolerance, absolute and relative, on the normalized program.
+pub const GAP_TOLERANCE: f64 = 1e-10;
+
+/// Largest right-hand-side normalization β. Data at round-off level (a scene at rest: |q| ~
+/// 1e-14) are not blown up to O(1) — Clarabel then reported a strictly convex program
+/// `DualInfeasible` (the free colon beam of `deformable_colon.rs` at β ~ 4e13). At β ≤ 100
+/// the gap criterion is still an absolute 1e-10 / β² ≥ 1e-14 on the unnormalized program,
+/// tighter than the 1e-12 it replaces; the scenes measured for [`GAP_TOLERANCE`] have
+/// β = 46–87.
+pub const MAX_NORMALIZATION: f64 = 100.0;
+
 /// The data of one conic program on a [`Layout`], in Clarabel's scaled form: minimize
 /// ½zᵀPz + qᵀz subject to b − Az ∈ {0}^n_eq × SOC(3)^n_slots, with z = Σ⁻¹ z_phys.
 #[derive(Debug, Clone)]
@@ -100,7 +111,11 @@ pub struct Restriction {
     a_gather: Vec<usize>,
     z_keep: Vec<usize>,
     rows_keep: Vec<usize>,
-    /// The restricted data of the last solve.
+    /// The right-hand-side normalization β of the last solve (Clarabel solves for β z, β y).
+    pub beta: f64,
+    /// Equality rows (first in b).
+    n_eq: usize,
+    /// The restricted data of the last solve (q and b normalized by β).
     pub p_nz: Vec<f64>,
     pub q: Vec<f64>,
     pub a_nz: Vec<f64>,
@@ -123,6 +138,8 @@ impl Restriction {
         Restriction {
             included: included.to_vec(),
             slot_of,
+            beta: 1.0,
+            n_eq: layout.n_eq,
             p_nz: vec![0.0; p_gather.len()],
             q: vec![0.0; z_keep.len()],
             a_nz: vec![0.0; a_gather.len()],
@@ -149,6 +166,30 @@ impl Restriction {
         for (d, &k) in self.b.iter_mut().zip(&self.rows_keep) {
             *d = prog.b[k];
         }
+        // Normalize the right-hand sides by β, so the solution (β z, β y) and the interior-point
+        // iterates are O(1) from the start: β = 1 / the largest datum that drives the solution
+        // — |q| (forces and momenta), the equality rows' |b| (prescribed motion) and the cone
+        // rows' −b > 0 (a target normal velocity away from the wall: penetration to recover).
+        // A cone row's b > 0 (room to approach the wall) only bounds the solution; a slot far
+        // from the wall would otherwise set the scale.
+        let (eq, cone) = self.b.split_at(self.n_eq);
+        let big = self
+            .q
+            .iter()
+            .chain(eq)
+            .map(|v| v.abs())
+            .chain(cone.iter().map(|v| -v))
+            .fold(0.0_f64, f64::max);
+        self.beta = if big > 0.0 && big.is_finite() {
+            (1.0 / big).min(MAX_NORMALIZATION)
+        } else {
+            1.0
+        };
+        let beta = self.beta;
+        self.q
+            .iter_mut()
+            .chain(self.b.iter_mut())
+            .for_each(|v| *v *= beta);
     }
 }
 
@@ -202,13 +243,16 @@ impl ConicSolver {
             // step depend on the history of the solver object; off, a step depends only on
             // (state, inputs, h), so a restored state reproduces a run bit for bit.
             .equilibrate_enable(false)
-            // The scaled objectives are small (1e-5..1e-3) and Clarabel's relative gap is
-            // |gap| / max(1, |objective|), i.e. absolute here: 1e-12 keeps objective and impulses
-            // within ~1e-6 relative of an independent solver (validation `solver_crosscheck`:
-            // as run vs cvxpy + ECOS, objective 3e-8, impulses 1.3e-6), for ~1 more interior-point
-            // iteration per step than 1e-10 (16.9 vs 15.9 on the default scenario).
-            .tol_gap_abs(1e-12)
-            .tol_gap_rel(1e-12)
+            // The right-hand sides are normalized (max |q|, |b| = 1, see `Restriction`), so
+            // solution and objective are O(1) and the gap tolerance is relative to the
+            // problem's own scale. 1e-10 is at least as accurate as the absolute 1e-12 that the
+            // unnormalized program was solved to (objectives 1e-5..1e-3), measured against a
+            // 1e-15 solve of the same program: largest velocity / impulse error 2.5e-5 / 5.2e-5
+            // of its largest value against 1.0e-3 / 1.3e-3 (curved colon, 60 segments), 7.7e-12
+            // against 6.2e-11 (deformable_bend), 2.3e-7 against 2.9e-7 (adult colonoscopy),
+            // in 16 / 9 / 8 interior-point iterations instead of 19 / 13 / 13.
+            .tol_gap_abs(GAP_TOLERANCE)
+            .tol_gap_rel(GAP_TOLERANCE)
             .build()
             .expect("valid Clarabel settings")
     }
@@ -289,16 +333,18 @@ impl ConicSolver {
                 solve_time,
             });
         }
-        // Unscale: velocities v = σ ṽ; impulses γ = S y with y = E ỹ (E the slot's scaling).
+        // Unscale: velocities v = σ ṽ; impulses γ = S y with y = E ỹ (E the slot's scaling);
+        // Clarabel's solution is β (ṽ, ỹ).
         let n_v = layout.n_v;
+        let inv_beta = 1.0 / self.restriction.beta;
         for k in 0..n_v {
-            self.v[k] = prog.sigma[k] * sol.x[k];
+            self.v[k] = prog.sigma[k] * sol.x[k] * inv_beta;
         }
         let z = &sol.z;
         self.impulses.iter_mut().for_each(|g| *g = [0.0; 3]);
         for (k, &sl) in self.restriction.slot_of.iter().enumerate() {
             let row = layout.n_eq + 3 * k;
-            let e = prog.sigma[n_v + 3 * sl];
+            let e = prog.sigma[n_v + 3 * sl] * inv_beta;
             let mu = prog.cone_mu[sl];
             self.impulses[sl] = [e * z[row], mu * e * z[row + 1], mu * e * z[row + 2]];
         }
