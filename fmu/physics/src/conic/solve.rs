@@ -243,7 +243,7 @@ impl ConicSolver {
             // step depend on the history of the solver object; off, a step depends only on
             // (state, inputs, h), so a restored state reproduces a run bit for bit.
             .equilibrate_enable(false)
-            // The right-hand sides are normalized (max |q|, |b| = 1, see `Restriction`), so
+            // The right-hand sides are normalized (`Restriction::gather`: β ≤ 100), so
             // solution and objective are O(1) and the gap tolerance is relative to the
             // problem's own scale. 1e-10 is at least as accurate as the absolute 1e-12 that the
             // unnormalized program was solved to (objectives 1e-5..1e-3), measured against a
@@ -259,7 +259,7 @@ impl ConicSolver {
 
     /// Solves `prog` (on `layout`) restricted to the slots with `included[sl]`: the others are
     /// left out of the program and get zero impulse (the caller checks that this is the
-    /// solution of the full program, see [`crate::contact::slots::excluded_violations`]).
+    /// solution of the full program, see [`crate::contact::slots::excluded_slot_violates`]).
     pub fn solve(
         &mut self,
         layout: &Layout,

@@ -321,9 +321,11 @@ fn set_wall(
 /// each left-out slot against its cone, and a violated one is added and the program solved
 /// again, so the accepted solution is the solution of the program with every slot (to the
 /// solver's tolerance). The values trade the size of the program against the re-solves,
-/// measured on the adult colonoscopy (`ves run`): 0.2 mm and a factor 2 left 40 re-solves
-/// in 2362 steps (p99 step time 1.88 × median), 0.4 mm and 3 left 6 (1.27 ×, median +2 %),
-/// 1 mm none but a 7 % larger median. Not a physical parameter: results do not depend on it.
+/// measured on the adult colonoscopy (`ves run`, before the program's normalization): 0.2 mm
+/// and a factor 2 left 40 re-solves in ~2400 steps (p99 step time 1.88 × median), 0.3 mm and 2
+/// left 25 (1.81 ×), 0.4 mm and 3 left 6 (1.27 ×, median +2 % over 0.2 mm); without the
+/// friction term in the test, 1 mm left none at a 7 % larger median. Not a physical
+/// parameter: results do not depend on it beyond the solver's tolerance.
 pub const CANDIDATE_GAP: f64 = 4e-4;
 
 /// Factor on a slot's last relative velocity in the candidate test of [`CANDIDATE_GAP`].
