@@ -18,14 +18,18 @@ use crate::outputs::SolveStatus;
 use crate::sparse::{restrict, Pattern};
 
 /// Clarabel's duality-gap tolerance, absolute and relative, on the normalized program.
-pub const GAP_TOLERANCE: f64 = 1e-10;
+/// With β ≥ 1 ([`MAX_NORMALIZATION`]) the criterion on the unnormalized program is 1e-12 / β²
+/// ≤ 1e-12: never looser than the absolute 1e-12 that the program was solved to before the
+/// normalization, and tighter where the data are small. A looser 1e-10 saved one more
+/// iteration but moved the FMU's finite-difference directional derivatives by 1.2e-4 of the
+/// largest entry (`tests/python/test_linearize.py` holds them to 1e-4).
+pub const GAP_TOLERANCE: f64 = 1e-12;
 
-/// Largest right-hand-side normalization β. Data at round-off level (a scene at rest: |q| ~
-/// 1e-14) are not blown up to O(1) — Clarabel then reported a strictly convex program
-/// `DualInfeasible` (the free colon beam of `deformable_colon.rs` at β ~ 4e13). At β ≤ 100
-/// the gap criterion is still an absolute 1e-10 / β² ≥ 1e-14 on the unnormalized program,
-/// tighter than the 1e-12 it replaces; the scenes measured for [`GAP_TOLERANCE`] have
-/// β = 46–87.
+/// Bounds of the right-hand-side normalization β (`Restriction::gather`). At most 100: data
+/// at round-off level (a scene at rest: |q| ~ 1e-14) are not blown up to O(1) — Clarabel
+/// then reported a strictly convex program `DualInfeasible` (the free colon beam of
+/// `deformable_colon.rs` at β ~ 4e13); the scenes measured have β = 46–87. At least 1: large
+/// data are not scaled down, which would loosen the gap criterion in absolute terms.
 pub const MAX_NORMALIZATION: f64 = 100.0;
 
 /// The data of one conic program on a [`Layout`], in Clarabel's scaled form: minimize
@@ -171,7 +175,7 @@ impl Restriction {
         // — |q| (forces and momenta), the equality rows' |b| (prescribed motion) and the cone
         // rows' −b > 0 (a target normal velocity away from the wall: penetration to recover).
         // A cone row's b > 0 (room to approach the wall) only bounds the solution; a slot far
-        // from the wall would otherwise set the scale.
+        // from the wall would otherwise set the scale. Clamped to [1, MAX_NORMALIZATION].
         let (eq, cone) = self.b.split_at(self.n_eq);
         let big = self
             .q
@@ -181,7 +185,7 @@ impl Restriction {
             .chain(cone.iter().map(|v| -v))
             .fold(0.0_f64, f64::max);
         self.beta = if big > 0.0 && big.is_finite() {
-            (1.0 / big).min(MAX_NORMALIZATION)
+            (1.0 / big).clamp(1.0, MAX_NORMALIZATION)
         } else {
             1.0
         };
@@ -243,14 +247,12 @@ impl ConicSolver {
             // step depend on the history of the solver object; off, a step depends only on
             // (state, inputs, h), so a restored state reproduces a run bit for bit.
             .equilibrate_enable(false)
-            // The right-hand sides are normalized (`Restriction::gather`: β ≤ 100), so
-            // solution and objective are O(1) and the gap tolerance is relative to the
-            // problem's own scale. 1e-10 is at least as accurate as the absolute 1e-12 that the
-            // unnormalized program was solved to (objectives 1e-5..1e-3), measured against a
-            // 1e-15 solve of the same program: largest velocity / impulse error 2.5e-5 / 5.2e-5
-            // of its largest value against 1.0e-3 / 1.3e-3 (curved colon, 60 segments), 7.7e-12
-            // against 6.2e-11 (deformable_bend), 2.3e-7 against 2.9e-7 (adult colonoscopy),
-            // in 16 / 9 / 8 interior-point iterations instead of 19 / 13 / 13.
+            // The right-hand sides are normalized (`Restriction::gather`, 1 ≤ β ≤ 100): the
+            // iterates start at the scale of the solution. Against a 1e-15 solve of the same
+            // program, the largest velocity / impulse error is 9.4e-6 / 2.3e-5 of its largest
+            // value against 1.0e-3 / 1.3e-3 unnormalized (curved colon, 60 segments), 8.3e-14
+            // against 6.2e-11 (deformable_bend), 2.4e-9 against 2.9e-7 (adult colonoscopy),
+            // in 17 / 10 / 9 interior-point iterations instead of 19 / 13 / 13.
             .tol_gap_abs(GAP_TOLERANCE)
             .tol_gap_rel(GAP_TOLERANCE)
             .build()
