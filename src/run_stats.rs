@@ -322,18 +322,25 @@ impl RunStats {
                     self.input_a.text("m"),
                     self.input_b.text("rad")
                 )?;
+                // A peak that no step set: the quantity was exactly zero throughout (a planar
+                // run has no handle torque at all).
+                let peak = |p: &Peak, unit: &str| {
+                    if p.value.is_nan() {
+                        format!("0.0000 {unit} (zero at every step)")
+                    } else {
+                        format!("{} {unit} {}", f4(p.value), at(p))
+                    }
+                };
                 writeln!(
                     o,
-                    "handle force  peak {} N {}, mean |F| {} N (time-weighted)",
-                    f4(self.handle_force_peak.value),
-                    at(&self.handle_force_peak),
+                    "handle force  peak {}, mean |F| {} N (time-weighted)",
+                    peak(&self.handle_force_peak, "N"),
                     f4(self.mean_handle_force())
                 )?;
                 writeln!(
                     o,
-                    "handle torque peak |T| {} N.m {}, mean {} N.m",
-                    f4(self.handle_torque_peak.value),
-                    at(&self.handle_torque_peak),
+                    "handle torque peak |T| {}, mean {} N.m",
+                    peak(&self.handle_torque_peak, "N.m"),
                     f4(self.mean_handle_torque())
                 )?;
             }
@@ -700,6 +707,14 @@ mod tests {
             "{m}"
         );
         assert!(m.contains("handle torque peak |T| 0.5000 N.m"), "{m}");
+        // No step with torque: no NaN, the peak is reported as zero throughout.
+        let still = RunStats::new(DriveMode::Motion, &o, &inp);
+        let z = text(&still);
+        assert!(
+            z.contains("handle torque peak |T| 0.0000 N.m (zero at every step)")
+                && !z.contains("NaN"),
+            "{z}"
+        );
         assert!(!m.contains("reactive force"), "{m}");
         for s in [&f, &m] {
             assert!(s.contains("up to 1 loaded at once"), "{s}");
