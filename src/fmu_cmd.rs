@@ -59,6 +59,14 @@ pub enum FmuAction {
         /// all three FMUs (only with `--model all` or no `--model`).
         #[arg(long, value_name = "FMU")]
         controller: Option<PathBuf>,
+        /// FMI version of the model description: 2 (default) or 3. `--fmi 3` writes the
+        /// FMI 3.0 VesEndoscope (Co-Simulation and Model Exchange, arrays as array
+        /// variables; the same binary, which exports both APIs):
+        /// `<target dir>/fmu/VesEndoscope-fmi3.fmu` (with `--scenario`:
+        /// `VesEndoscope-<file stem>-fmi3.fmu`). Endoscope only.
+        #[arg(long, value_name = "VERSION", default_value_t = 2,
+              value_parser = clap::value_parser!(u8).range(2..=3))]
+        fmi: u8,
     },
     /// Print the controller slot of VesRigSystem.ssp: the variables a controller FMU must
     /// accept and provide, what they are connected to and what they mean (Markdown table).
@@ -95,6 +103,7 @@ pub fn run(action: FmuAction) -> Result<()> {
             library,
             scenario: Some(scenario),
             controller: None,
+            fmi,
         } => {
             if model.is_some_and(|m| m != Model::Endoscope) {
                 bail!("--scenario builds the endoscope FMU (--model endoscope)");
@@ -120,17 +129,19 @@ pub fn run(action: FmuAction) -> Result<()> {
                 .file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "scenario".into());
+            let suffix = if fmi == 3 { "-fmi3" } else { "" };
             let out = out.unwrap_or_else(|| {
                 target
                     .join("fmu")
-                    .join(format!("{}-{stem}.fmu", k.model_identifier))
+                    .join(format!("{}-{stem}{suffix}.fmu", k.model_identifier))
             });
-            let (r, guid) = ves_endoscope_fmu::package::build_scenario_fmu(&lib, &text, &out)
-                .with_context(|| {
-                    format!("packaging {} for {}", out.display(), scenario.display())
-                })?;
+            let (r, guid) =
+                ves_endoscope_fmu::package::build_scenario_fmu_version(&lib, &text, &out, fmi == 3)
+                    .with_context(|| {
+                        format!("packaging {} for {}", out.display(), scenario.display())
+                    })?;
             println!(
-                "{} (scenario-exact: {})",
+                "{} (scenario-exact: {}, FMI {fmi}.0)",
                 k.model_identifier,
                 scenario.display()
             );
@@ -147,7 +158,35 @@ pub fn run(action: FmuAction) -> Result<()> {
             library,
             scenario: None,
             controller,
+            fmi,
         } => {
+            if fmi == 3 {
+                if controller.is_some() || model.is_some_and(|m| m != Model::Endoscope) {
+                    bail!("--fmi 3 builds the endoscope FMU only (VesRig, VesController and the SSP are FMI 2.0)");
+                }
+                let target = pkg::target_dir();
+                let k = &ves_endoscope_fmu::package::PACKAGE;
+                let lib = match library {
+                    Some(l) => l,
+                    None => k
+                        .cargo_build(if debug { "debug" } else { "release" }, &target, false)
+                        .context("building the VesEndoscope binary")?,
+                };
+                let out = out.unwrap_or_else(|| {
+                    target
+                        .join("fmu")
+                        .join(format!("{}-fmi3.fmu", k.model_identifier))
+                });
+                let r = ves_endoscope_fmu::package::archive_fmi3(&lib)
+                    .and_then(|a| a.write(&out))
+                    .with_context(|| format!("packaging {}", out.display()))?;
+                println!("{} (FMI 3.0)", k.model_identifier);
+                println!("  binary      {}", lib.display());
+                println!("  token       {}", (k.guid)());
+                println!("  entries     {}", r.entries.join(", "));
+                println!("  fmu         {} ({} bytes)", out.display(), r.bytes);
+                return Ok(());
+            }
             if let Some(c) = &controller {
                 if model.is_some_and(|m| m != Model::All) || library.is_some() {
                     bail!("--controller builds the whole system (no --model other than all, no --library)");

@@ -13,6 +13,10 @@ pub enum Error {
     #[error("the variable table is empty: ModelVariables needs at least one ScalarVariable")]
     EmptyTable,
 
+    /// The FMI 3.0 variables cannot be formed from the table (see [`crate::fmi3`]).
+    #[error("FMI 3.0 variable `{name}`: {reason}")]
+    Fmi3Layout { name: String, reason: String },
+
     /// Neither ModelExchange nor CoSimulation capabilities were given.
     #[error("the FMU must support ModelExchange and/or CoSimulation, neither is given")]
     NoInterface,

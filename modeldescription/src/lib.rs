@@ -55,6 +55,7 @@
 mod build;
 pub mod documentation;
 pub mod error;
+pub mod fmi3;
 pub mod guid;
 pub mod meta;
 pub mod model;

@@ -45,7 +45,7 @@ pub fn format_f64(x: f64) -> Option<String> {
 /// Escapes an attribute value for a `"`-quoted attribute. `\n`, `\r` and `\t` become
 /// character references so that attribute-value normalisation does not turn them into
 /// spaces. Characters XML 1.0 cannot represent are an error.
-fn escape_attr(value: &str, context: impl FnOnce() -> String) -> Result<String, Error> {
+pub(crate) fn escape_attr(value: &str, context: impl FnOnce() -> String) -> Result<String, Error> {
     let mut out = String::with_capacity(value.len());
     for c in value.chars() {
         match c {
@@ -69,20 +69,20 @@ fn escape_attr(value: &str, context: impl FnOnce() -> String) -> Result<String, 
 }
 
 /// An element under construction; attributes are appended in call order.
-struct Tag {
+pub(crate) struct Tag {
     name: &'static str,
     start: BytesStart<'static>,
 }
 
 impl Tag {
-    fn new(name: &'static str) -> Self {
+    pub(crate) fn new(name: &'static str) -> Self {
         Tag {
             name,
             start: BytesStart::new(name),
         }
     }
 
-    fn s(&mut self, key: &'static str, value: &str) -> Result<&mut Self, Error> {
+    pub(crate) fn s(&mut self, key: &'static str, value: &str) -> Result<&mut Self, Error> {
         let escaped = escape_attr(value, || format!("<{}> attribute {key}", self.name))?;
         self.start.push_attribute(Attribute {
             key: QName(key),
@@ -91,14 +91,18 @@ impl Tag {
         Ok(self)
     }
 
-    fn os(&mut self, key: &'static str, value: &Option<String>) -> Result<&mut Self, Error> {
+    pub(crate) fn os(
+        &mut self,
+        key: &'static str,
+        value: &Option<String>,
+    ) -> Result<&mut Self, Error> {
         match value {
             Some(v) => self.s(key, v),
             None => Ok(self),
         }
     }
 
-    fn raw(&mut self, key: &'static str, value: String) -> &mut Self {
+    pub(crate) fn raw(&mut self, key: &'static str, value: String) -> &mut Self {
         // Only for values that never need escaping (numbers, booleans, enum names).
         self.start.push_attribute(Attribute {
             key: QName(key),
@@ -107,40 +111,40 @@ impl Tag {
         self
     }
 
-    fn b(&mut self, key: &'static str, value: bool) -> &mut Self {
+    pub(crate) fn b(&mut self, key: &'static str, value: bool) -> &mut Self {
         self.raw(key, value.to_string())
     }
 
-    fn ob(&mut self, key: &'static str, value: Option<bool>) -> &mut Self {
+    pub(crate) fn ob(&mut self, key: &'static str, value: Option<bool>) -> &mut Self {
         if let Some(v) = value {
             self.b(key, v);
         }
         self
     }
 
-    fn u(&mut self, key: &'static str, value: u32) -> &mut Self {
+    pub(crate) fn u(&mut self, key: &'static str, value: u32) -> &mut Self {
         self.raw(key, value.to_string())
     }
 
-    fn ou(&mut self, key: &'static str, value: Option<u32>) -> &mut Self {
+    pub(crate) fn ou(&mut self, key: &'static str, value: Option<u32>) -> &mut Self {
         if let Some(v) = value {
             self.u(key, v);
         }
         self
     }
 
-    fn i(&mut self, key: &'static str, value: i32) -> &mut Self {
+    pub(crate) fn i(&mut self, key: &'static str, value: i32) -> &mut Self {
         self.raw(key, value.to_string())
     }
 
-    fn oi(&mut self, key: &'static str, value: Option<i32>) -> &mut Self {
+    pub(crate) fn oi(&mut self, key: &'static str, value: Option<i32>) -> &mut Self {
         if let Some(v) = value {
             self.i(key, v);
         }
         self
     }
 
-    fn f(&mut self, key: &'static str, value: f64) -> Result<&mut Self, Error> {
+    pub(crate) fn f(&mut self, key: &'static str, value: f64) -> Result<&mut Self, Error> {
         let s = format_f64(value).ok_or_else(|| Error::NonFinite {
             context: format!("<{}> attribute {key}", self.name),
             value,
@@ -148,38 +152,38 @@ impl Tag {
         Ok(self.raw(key, s))
     }
 
-    fn of(&mut self, key: &'static str, value: Option<f64>) -> Result<&mut Self, Error> {
+    pub(crate) fn of(&mut self, key: &'static str, value: Option<f64>) -> Result<&mut Self, Error> {
         match value {
             Some(v) => self.f(key, v),
             None => Ok(self),
         }
     }
 
-    fn enum_attr(&mut self, key: &'static str, value: &'static str) -> &mut Self {
+    pub(crate) fn enum_attr(&mut self, key: &'static str, value: &'static str) -> &mut Self {
         self.raw(key, value.to_owned())
     }
 }
 
-struct Out {
-    w: Writer<Vec<u8>>,
+pub(crate) struct Out {
+    pub(crate) w: Writer<Vec<u8>>,
 }
 
 impl Out {
-    fn empty(&mut self, tag: Tag) -> Result<(), Error> {
+    pub(crate) fn empty(&mut self, tag: Tag) -> Result<(), Error> {
         self.w.write_event(Event::Empty(tag.start))?;
         Ok(())
     }
 
-    fn start(&mut self, tag: Tag) -> Result<(), Error> {
+    pub(crate) fn start(&mut self, tag: Tag) -> Result<(), Error> {
         self.w.write_event(Event::Start(tag.start))?;
         Ok(())
     }
 
-    fn open(&mut self, name: &'static str) -> Result<(), Error> {
+    pub(crate) fn open(&mut self, name: &'static str) -> Result<(), Error> {
         self.start(Tag::new(name))
     }
 
-    fn end(&mut self, name: &'static str) -> Result<(), Error> {
+    pub(crate) fn end(&mut self, name: &'static str) -> Result<(), Error> {
         self.w.write_event(Event::End(BytesEnd::new(name)))?;
         Ok(())
     }
@@ -198,7 +202,7 @@ fn real_attributes(t: &mut Tag, r: &RealTypeDef) -> Result<(), Error> {
     Ok(())
 }
 
-fn base_unit(t: &mut Tag, b: &BaseUnit) -> Result<(), Error> {
+pub(crate) fn base_unit(t: &mut Tag, b: &BaseUnit) -> Result<(), Error> {
     for (key, e) in [
         ("kg", b.kg),
         ("m", b.m),

@@ -6,7 +6,8 @@
 #      README snippet), test_rig_fmus.py, test_ssp.py (fmpy's SSP run vs the bridge),
 #      test_me_integrators.py (explicit-Euler importer at 1 ms .. 0.1 s, CVode vs CS) and
 #      test_importers.py (fmu-manipulation-toolbox's checker, ecospy vs fmpy on each FMU and
-#      on VesRigSystem.ssp, a scenario-exact FMU), test_linearize.py (`ves linearize` files,
+#      on VesRigSystem.ssp, a scenario-exact FMU), test_fmi3.py (the FMI 3.0 VesEndoscope of
+#      `ves fmu build --fmi 3`: XSD, CS/ME == FMI 2.0 bit for bit, FMU state), test_linearize.py (`ves linearize` files,
 #      scripts/ves_linear.py over the FMU's directional derivatives, the FMU's step response
 #      against the linear model), test_anatomy_vtk.py (`ves anatomy import` on centrelines
 #      written by VTK's vtkXMLPolyDataWriter in every encoding), test_sweep_dask.py
@@ -37,6 +38,12 @@ VES_FMU="$fmu" "$venv/bin/python" "$root/tests/python/test_me_integrators.py"
 exact="$target/fmu/VesEndoscope-motion_insertion.fmu"
 CARGO_TARGET_DIR="$target" "$target/release/ves" fmu build --scenario "$root/fmu/endoscope/resources/motion_insertion.toml" --out "$exact" >/dev/null
 VES_FMU_DIR="$target/fmu" VES_EXACT_FMU="$exact" "$venv/bin/python" "$root/tests/python/test_importers.py"
+# FMI 3.0 (`ves fmu build --fmi 3`, generic and scenario-exact) against FMI 2.0 in fmpy.
+fmu3="$target/fmu/VesEndoscope-fmi3.fmu"
+exact3="$target/fmu/VesEndoscope-motion_insertion-fmi3.fmu"
+CARGO_TARGET_DIR="$target" "$target/release/ves" fmu build --fmi 3 --out "$fmu3" >/dev/null
+CARGO_TARGET_DIR="$target" "$target/release/ves" fmu build --fmi 3 --scenario "$root/fmu/endoscope/resources/motion_insertion.toml" --out "$exact3" >/dev/null
+VES_FMU="$fmu" VES_FMU3="$fmu3" VES_EXACT_FMU="$exact" VES_EXACT_FMU3="$exact3" "$venv/bin/python" "$root/tests/python/test_fmi3.py"
 VES_BIN="$target/release/ves" VES_EXACT_FMU="$exact" VES_SCENARIO="$root/fmu/endoscope/resources/motion_insertion.toml" "$venv/bin/python" "$root/tests/python/test_linearize.py"
 VES_BIN="$target/release/ves" "$venv/bin/python" "$root/tests/python/test_anatomy_vtk.py"
 VES_BIN="$target/release/ves" "$venv/bin/python" "$root/tests/python/test_mujoco_bench.py"

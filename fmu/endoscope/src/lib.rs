@@ -156,3 +156,5 @@ pub mod vars;
 pub use model::Endoscope;
 
 ves_fmi_export::export_fmi2!(Endoscope);
+// The FMI 3.0 API on the same instances and table (`ves fmu build --fmi 3`).
+ves_fmi_export::export_fmi3!(Endoscope);

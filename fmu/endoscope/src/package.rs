@@ -171,6 +171,31 @@ pub fn archive(library: &Path) -> Result<FmuArchive, PackageError> {
     Ok(a)
 }
 
+/// The FMI 3.0 VesEndoscope (`ves fmu build --fmi 3`): the same binary (it exports the
+/// `fmi3*` API beside the `fmi2*` one), the FMI 3.0 modelDescription.xml of the same table
+/// (arrays as array variables, `instantiationToken` = the FMI 2.0 GUID), the binary under
+/// `binaries/x86_64-linux/`, the same documentation, reference result and scenarios.
+pub fn archive_fmi3(library: &Path) -> Result<FmuArchive, PackageError> {
+    let xml = vars::table()
+        .model_description_xml_fmi3()
+        .map_err(|e| perr(format!("FMI 3.0 modelDescription.xml: {e}")))?;
+    Ok(archive(library)?.into_fmi3(xml))
+}
+
+/// The scenario-exact FMU of [`scenario_archive`] as FMI 3.0 (`ves fmu build --fmi 3
+/// --scenario FILE`).
+pub fn scenario_archive_fmi3(
+    library: &Path,
+    scenario_text: &str,
+) -> Result<FmuArchive, PackageError> {
+    let v = vars::baked(scenario_text).map_err(perr)?;
+    let xml = v
+        .table
+        .model_description_xml_fmi3()
+        .map_err(|e| perr(format!("FMI 3.0 modelDescription.xml: {e}")))?;
+    Ok(scenario_archive(library, scenario_text)?.into_fmi3(xml))
+}
+
 /// A scenario-exact FMU (`ves fmu build --scenario FILE`): the same binary, the table of
 /// the scenario TOML `scenario_text` (exactly its nodes as states and per-node outputs, its
 /// start values and default experiment, no `scenario` parameter), the scenario itself as
@@ -200,7 +225,22 @@ pub fn build_scenario_fmu(
     scenario_text: &str,
     out: &Path,
 ) -> Result<(ArchiveReport, &'static str), PackageError> {
-    let r = scenario_archive(library, scenario_text)?.write(out)?;
+    build_scenario_fmu_version(library, scenario_text, out, false)
+}
+
+/// [`build_scenario_fmu`], as FMI 3.0 if `fmi3` ([`scenario_archive_fmi3`]).
+pub fn build_scenario_fmu_version(
+    library: &Path,
+    scenario_text: &str,
+    out: &Path,
+    fmi3: bool,
+) -> Result<(ArchiveReport, &'static str), PackageError> {
+    let a = if fmi3 {
+        scenario_archive_fmi3(library, scenario_text)?
+    } else {
+        scenario_archive(library, scenario_text)?
+    };
+    let r = a.write(out)?;
     let guid = vars::baked(scenario_text).map_err(perr)?.table.guid();
     Ok((r, guid))
 }
@@ -208,4 +248,15 @@ pub fn build_scenario_fmu(
 /// For tests and benches: [`FmuPackage::build_for_tests`] of [`PACKAGE`].
 pub fn build_for_tests(tag: &str) -> Result<PathBuf, PackageError> {
     PACKAGE.build_for_tests(tag)
+}
+
+/// For tests: the FMI 3.0 FMU ([`archive_fmi3`]) of the binary built as in
+/// [`build_for_tests`], at `<target>/fmu-test/<profile>/VesEndoscope-<tag>-<pid>.fmu`.
+pub fn build_fmi3_for_tests(tag: &str) -> Result<PathBuf, PackageError> {
+    let (target, profile) = ves_fmi_export::package::exe_target_and_profile();
+    let lib = PACKAGE.cargo_build(&profile, &target, true)?;
+    let out =
+        ves_fmi_export::package::test_output(&target, &profile, PACKAGE.model_identifier, tag);
+    archive_fmi3(&lib)?.write(&out)?;
+    Ok(out)
 }

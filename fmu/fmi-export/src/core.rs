@@ -130,6 +130,10 @@ pub enum Func {
     GetIntegerStatus,
     GetBooleanStatus,
     GetStringStatus,
+    /// FMI 3.0 only.
+    GetNumberOfContinuousStates,
+    /// FMI 3.0 only.
+    GetNumberOfEventIndicators,
 }
 
 impl Func {
@@ -176,6 +180,8 @@ impl Func {
             GetIntegerStatus => "fmi2GetIntegerStatus",
             GetBooleanStatus => "fmi2GetBooleanStatus",
             GetStringStatus => "fmi2GetStringStatus",
+            GetNumberOfContinuousStates => "fmi3GetNumberOfContinuousStates",
+            GetNumberOfEventIndicators => "fmi3GetNumberOfEventIndicators",
         }
     }
 
@@ -212,6 +218,7 @@ impl Func {
             GetStatus | GetRealStatus | GetIntegerStatus | GetBooleanStatus | GetStringStatus => {
                 MASK_STATUS
             }
+            GetNumberOfContinuousStates | GetNumberOfEventIndicators => I | IM | EM | CT | T | E,
         }
     }
 
@@ -228,7 +235,9 @@ impl Func {
             | GetDerivatives
             | GetEventIndicators
             | GetContinuousStates
-            | GetNominalsOfContinuousStates => Some(FmuKind::ModelExchange),
+            | GetNominalsOfContinuousStates
+            | GetNumberOfContinuousStates
+            | GetNumberOfEventIndicators => Some(FmuKind::ModelExchange),
             SetRealInputDerivatives
             | GetRealOutputDerivatives
             | DoStep
@@ -244,6 +253,71 @@ impl Func {
 
     pub fn allowed_in(self, mode: Mode) -> bool {
         self.mask() & mode.bit() != 0
+    }
+}
+
+/// Which FMI C API an instance was created through (names in messages follow it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum FmiVersion {
+    #[default]
+    Fmi2,
+    Fmi3,
+}
+
+impl Func {
+    /// The C name of the function in the FMI 3.0 API (where one FMI 2.0 function maps onto
+    /// it; `fmi2SetupExperiment` is part of `fmi3EnterInitializationMode`).
+    pub fn name3(self) -> &'static str {
+        use Func::*;
+        match self {
+            SetDebugLogging => "fmi3SetDebugLogging",
+            SetupExperiment | EnterInitializationMode => "fmi3EnterInitializationMode",
+            ExitInitializationMode => "fmi3ExitInitializationMode",
+            Terminate => "fmi3Terminate",
+            Reset => "fmi3Reset",
+            GetReal => "fmi3GetFloat64",
+            GetInteger => "fmi3GetInt32",
+            GetBoolean => "fmi3GetBoolean",
+            GetString => "fmi3GetString",
+            SetReal => "fmi3SetFloat64",
+            SetInteger => "fmi3SetInt32",
+            SetBoolean => "fmi3SetBoolean",
+            SetString => "fmi3SetString",
+            GetFMUstate => "fmi3GetFMUState",
+            SetFMUstate => "fmi3SetFMUState",
+            FreeFMUstate => "fmi3FreeFMUState",
+            SerializedFMUstateSize => "fmi3SerializedFMUStateSize",
+            SerializeFMUstate => "fmi3SerializeFMUState",
+            DeSerializeFMUstate => "fmi3DeserializeFMUState",
+            GetDirectionalDerivative => "fmi3GetDirectionalDerivative",
+            EnterEventMode => "fmi3EnterEventMode",
+            NewDiscreteStates => "fmi3UpdateDiscreteStates",
+            EnterContinuousTimeMode => "fmi3EnterContinuousTimeMode",
+            CompletedIntegratorStep => "fmi3CompletedIntegratorStep",
+            SetTime => "fmi3SetTime",
+            SetContinuousStates => "fmi3SetContinuousStates",
+            GetDerivatives => "fmi3GetContinuousStateDerivatives",
+            GetEventIndicators => "fmi3GetEventIndicators",
+            GetContinuousStates => "fmi3GetContinuousStates",
+            GetNominalsOfContinuousStates => "fmi3GetNominalsOfContinuousStates",
+            SetRealInputDerivatives => "fmi3SetRealInputDerivatives",
+            GetRealOutputDerivatives => "fmi3GetOutputDerivatives",
+            DoStep => "fmi3DoStep",
+            CancelStep => "fmi3CancelStep",
+            GetStatus | GetRealStatus | GetIntegerStatus | GetBooleanStatus | GetStringStatus => {
+                "fmi3DoStep"
+            }
+            GetNumberOfContinuousStates => "fmi3GetNumberOfContinuousStates",
+            GetNumberOfEventIndicators => "fmi3GetNumberOfEventIndicators",
+        }
+    }
+
+    /// The C name of the function in `version`'s API.
+    pub fn name_in(self, version: FmiVersion) -> &'static str {
+        match version {
+            FmiVersion::Fmi2 => self.name(),
+            FmiVersion::Fmi3 => self.name3(),
+        }
     }
 }
 
@@ -381,6 +455,8 @@ pub struct Instance<M: FmuModel> {
     pub(crate) strings: Vec<CString>,
     /// Addresses of the `Box<Snapshot<M>>` this instance handed out and has not freed yet.
     pub(crate) live_states: HashSet<usize>,
+    /// The C API the instance was created through.
+    version: FmiVersion,
 }
 
 impl<M: FmuModel> Instance<M> {
@@ -394,10 +470,6 @@ impl<M: FmuModel> Instance<M> {
         visible: bool,
         logger: Logger,
     ) -> Option<Self> {
-        if instance_name.is_empty() {
-            logger.error("fmi2Instantiate: instanceName is empty");
-            return None;
-        }
         let resource_dir = match resource_location {
             None => None,
             Some(uri) => match resource_dir_from_uri(uri) {
@@ -410,16 +482,78 @@ impl<M: FmuModel> Instance<M> {
                 }
             },
         };
+        Self::create_in(
+            FmiVersion::Fmi2,
+            instance_name,
+            kind,
+            guid,
+            resource_dir,
+            resource_location,
+            visible,
+            logger,
+        )
+    }
+
+    /// `fmi3InstantiateModelExchange` / `fmi3InstantiateCoSimulation` minus the C: as
+    /// [`Self::create`], with FMI 3.0's `resourcePath` (a directory path, not a URI) and the
+    /// `instantiationToken` (the table's GUID).
+    pub fn create_fmi3(
+        instance_name: &str,
+        kind: FmuKind,
+        token: &str,
+        resource_path: Option<&str>,
+        visible: bool,
+        logger: Logger,
+    ) -> Option<Self> {
+        let dir = resource_path
+            .filter(|p| !p.is_empty())
+            .map(std::path::PathBuf::from);
+        Self::create_in(
+            FmiVersion::Fmi3,
+            instance_name,
+            kind,
+            token,
+            dir,
+            resource_path,
+            visible,
+            logger,
+        )
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn create_in(
+        version: FmiVersion,
+        instance_name: &str,
+        kind: FmuKind,
+        guid: &str,
+        resource_dir: Option<std::path::PathBuf>,
+        resource_location: Option<&str>,
+        visible: bool,
+        logger: Logger,
+    ) -> Option<Self> {
+        let (func, token) = match (version, kind) {
+            (FmiVersion::Fmi2, _) => ("fmi2Instantiate", "GUID"),
+            (FmiVersion::Fmi3, FmuKind::ModelExchange) => {
+                ("fmi3InstantiateModelExchange", "instantiationToken")
+            }
+            (FmiVersion::Fmi3, FmuKind::CoSimulation) => {
+                ("fmi3InstantiateCoSimulation", "instantiationToken")
+            }
+        };
+        if instance_name.is_empty() {
+            logger.error(&format!("{func}: instanceName is empty"));
+            return None;
+        }
         let table = match M::table(resource_dir.as_deref()) {
             Ok(t) => t,
             Err(e) => {
-                logger.error(&format!("fmi2Instantiate: {}", e.message));
+                logger.error(&format!("{func}: {}", e.message));
                 return None;
             }
         };
         if guid != table.guid() {
             logger.error(&format!(
-                "fmi2Instantiate: GUID mismatch: importer passed \"{guid}\", this binary is \"{}\" \
+                "{func}: {token} mismatch: importer passed \"{guid}\", this binary is \"{}\" \
                  (modelDescription.xml and binary from different builds, or resources missing?)",
                 table.guid()
             ));
@@ -427,7 +561,7 @@ impl<M: FmuModel> Instance<M> {
         }
         let Some(caps) = table.capabilities().interface(kind) else {
             logger.error(&format!(
-                "fmi2Instantiate: fmuType {} is not supported by this FMU",
+                "{func}: {} is not supported by this FMU",
                 kind.name()
             ));
             return None;
@@ -443,7 +577,7 @@ impl<M: FmuModel> Instance<M> {
         let model = match M::instantiate(&ctx) {
             Ok(m) => m,
             Err(e) => {
-                logger.error(&format!("fmi2Instantiate: {}", e.message));
+                logger.error(&format!("{func}: {}", e.message));
                 return None;
             }
         };
@@ -463,6 +597,7 @@ impl<M: FmuModel> Instance<M> {
             terminated: false,
             strings: Vec::new(),
             live_states: HashSet::new(),
+            version,
         })
     }
 
@@ -480,6 +615,26 @@ impl<M: FmuModel> Instance<M> {
     }
     pub fn table(&self) -> &'static Table<M> {
         self.table
+    }
+    /// The instance's time (CS: the last communication point; ME: the last `SetTime`).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+    /// Whether the model asked to end the simulation.
+    pub fn terminated(&self) -> bool {
+        self.terminated
+    }
+    /// The end of the last successful (part of a) co-simulation step.
+    pub fn last_successful_time(&self) -> f64 {
+        self.last_successful_time
+    }
+    /// Number of ME event indicators of the model.
+    pub fn n_event_indicators(&self) -> usize {
+        self.model.n_event_indicators()
+    }
+    /// The C API the instance was created through.
+    pub fn version(&self) -> FmiVersion {
+        self.version
     }
 
     /// The capability flag a function needs, if it is false for this interface.
@@ -508,7 +663,7 @@ impl<M: FmuModel> Instance<M> {
             if k != self.ctx.kind {
                 self.logger.error(&format!(
                     "{} is a {} function; this instance was instantiated as {}",
-                    f.name(),
+                    f.name_in(self.version),
                     k.name(),
                     self.ctx.kind.name()
                 ));
@@ -519,7 +674,7 @@ impl<M: FmuModel> Instance<M> {
         if !f.allowed_in(self.mode) {
             self.logger.error(&format!(
                 "illegal call sequence: {} in state {}",
-                f.name(),
+                f.name_in(self.version),
                 self.mode.name()
             ));
             self.fail(Severity::Error);
@@ -528,7 +683,7 @@ impl<M: FmuModel> Instance<M> {
         if let Some(flag) = self.missing_capability(f) {
             self.logger.error(&format!(
                 "{}: not supported: this FMU declares {flag}=\"false\" for {}",
-                f.name(),
+                f.name_in(self.version),
                 self.ctx.kind.name()
             ));
             self.fail(Severity::Error);
@@ -543,7 +698,7 @@ impl<M: FmuModel> Instance<M> {
             Ok(s) => s,
             Err(e) => {
                 let sev = e.severity;
-                let msg = format!("{}: {}", f.name(), e.message);
+                let msg = format!("{}: {}", f.name_in(self.version), e.message);
                 match sev {
                     Severity::Discard => self.logger.refused(&msg),
                     Severity::Error => self.logger.error(&msg),
@@ -560,7 +715,7 @@ impl<M: FmuModel> Instance<M> {
         if self.mode != before && self.logger.enabled(Category::Events) {
             self.logger.event(&format!(
                 "{}: {} -> {}",
-                f.name(),
+                f.name_in(self.version),
                 before.name(),
                 self.mode.name()
             ));
@@ -958,7 +1113,8 @@ impl<M: FmuModel> Instance<M> {
         }
         if self.logger.enabled(Category::Events) {
             self.logger.event(&format!(
-                "fmi2NewDiscreteStates at t={}: {info:?}",
+                "{} at t={}: {info:?}",
+                Func::NewDiscreteStates.name_in(self.version),
                 self.time
             ));
         }
@@ -1102,7 +1258,8 @@ impl<M: FmuModel> Instance<M> {
                 self.last_successful_time = lst;
                 self.mode = Mode::StepFailed;
                 self.logger.discard(&format!(
-                    "fmi2DoStep: step from {t} to {} discarded, last successful time {lst}",
+                    "{}: step from {t} to {} discarded, last successful time {lst}",
+                    Func::DoStep.name_in(self.version),
                     t + h
                 ));
                 Ok(Status::Discard)
@@ -1113,7 +1270,8 @@ impl<M: FmuModel> Instance<M> {
                 self.terminated = true;
                 self.mode = Mode::StepFailed;
                 self.logger.discard(&format!(
-                    "fmi2DoStep: model requested termination at {}",
+                    "{}: model requested termination at {}",
+                    Func::DoStep.name_in(self.version),
                     t + h
                 ));
                 Ok(Status::Discard)

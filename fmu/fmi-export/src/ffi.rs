@@ -20,17 +20,19 @@ use sys::{
     fmi2Type, fmi2ValueReference,
 };
 
-use crate::core::{Func, Instance, Snapshot, StatusKind};
+use crate::core::{FmiVersion, Func, Instance, Snapshot, StatusKind};
 use crate::logger::{LogSink, Logger, Status};
 use crate::model::{FmuKind, FmuModel, ModelError, Severity};
 
-const HANDLE_MAGIC: u64 = 0x5645_535f_464d_4932; // "VES_FMI2"
+pub(crate) const HANDLE_MAGIC: u64 = 0x5645_535f_464d_4932; // "VES_FMI2"
 
 /// What an `fmi2Component` points to.
-struct Handle<M: FmuModel> {
-    magic: u64,
-    logger: Logger,
-    inner: Mutex<Instance<M>>,
+pub(crate) struct Handle<M: FmuModel> {
+    pub(crate) magic: u64,
+    pub(crate) logger: Logger,
+    pub(crate) inner: Mutex<Instance<M>>,
+    /// The C API the instance was created through (names in messages).
+    pub(crate) version: FmiVersion,
 }
 
 type CLogger = unsafe extern "C" fn(
@@ -57,7 +59,7 @@ unsafe impl Send for CallbackSink {}
 // SAFETY: see `Send` above; the sink holds no interior mutability.
 unsafe impl Sync for CallbackSink {}
 
-fn to_cstring_lossy(s: &str) -> CString {
+pub(crate) fn to_cstring_lossy(s: &str) -> CString {
     CString::new(s.replace('\0', "\\0")).expect("NUL bytes replaced")
 }
 
@@ -82,7 +84,7 @@ impl LogSink for CallbackSink {
     }
 }
 
-fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+pub(crate) fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
     if let Some(s) = payload.downcast_ref::<&str>() {
         (*s).to_owned()
     } else if let Some(s) = payload.downcast_ref::<String>() {
@@ -94,7 +96,7 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 
 /// # Safety
 /// `c` must be NULL or a pointer returned by [`instantiate`] for the same `M` and not yet freed.
-unsafe fn handle<'a, M: FmuModel>(c: fmi2Component) -> Option<&'a Handle<M>> {
+pub(crate) unsafe fn handle<'a, M: FmuModel>(c: fmi2Component) -> Option<&'a Handle<M>> {
     if c.is_null() || !(c as *const Handle<M>).is_aligned() {
         return None;
     }
@@ -108,7 +110,11 @@ unsafe fn handle<'a, M: FmuModel>(c: fmi2Component) -> Option<&'a Handle<M>> {
 ///
 /// # Safety
 /// If `n > 0` and `p` is not NULL, `p` must point to `n` initialised `T` valid for `'a`.
-unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], ModelError> {
+pub(crate) unsafe fn slice<'a, T>(
+    p: *const T,
+    n: usize,
+    what: &str,
+) -> Result<&'a [T], ModelError> {
     if n == 0 {
         return Ok(&[]);
     }
@@ -124,7 +130,11 @@ unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], Mod
 /// # Safety
 /// If `n > 0` and `p` is not NULL, `p` must point to `n` writable `T` valid for `'a` and not
 /// aliased by any other reference.
-unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T], ModelError> {
+pub(crate) unsafe fn slice_mut<'a, T>(
+    p: *mut T,
+    n: usize,
+    what: &str,
+) -> Result<&'a mut [T], ModelError> {
     if n == 0 {
         return Ok(&mut []);
     }
@@ -139,7 +149,7 @@ unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T
 
 /// # Safety
 /// `p` must be NULL or point to a writable, aligned `T`.
-unsafe fn out_ref<'a, T>(p: *mut T, what: &str) -> Result<&'a mut T, ModelError> {
+pub(crate) unsafe fn out_ref<'a, T>(p: *mut T, what: &str) -> Result<&'a mut T, ModelError> {
     if p.is_null() || !p.is_aligned() {
         return Err(ModelError::error(format!("argument {what} is NULL")));
     }
@@ -149,7 +159,7 @@ unsafe fn out_ref<'a, T>(p: *mut T, what: &str) -> Result<&'a mut T, ModelError>
 
 /// # Safety
 /// `p` must be NULL or a NUL-terminated string valid for `'a`.
-unsafe fn c_str<'a>(p: *const c_char, what: &str) -> Result<&'a str, ModelError> {
+pub(crate) unsafe fn c_str<'a>(p: *const c_char, what: &str) -> Result<&'a str, ModelError> {
     if p.is_null() {
         return Err(ModelError::error(format!("argument {what} is NULL")));
     }
@@ -163,7 +173,7 @@ unsafe fn c_str<'a>(p: *const c_char, what: &str) -> Result<&'a str, ModelError>
 ///
 /// # Safety
 /// `c` as for [`handle`]; `body` upholds the pointer contracts of the arguments it captures.
-unsafe fn with_instance<M: FmuModel>(
+pub(crate) unsafe fn with_instance<M: FmuModel>(
     c: fmi2Component,
     f: Func,
     body: impl FnOnce(&mut Instance<M>) -> Result<Status, ModelError>,
@@ -180,7 +190,7 @@ unsafe fn with_instance<M: FmuModel>(
                 h.logger.error(&format!(
                     "{}: instance is in use by another call (concurrent or re-entrant use of one \
                      instance is not allowed)",
-                    f.name()
+                    f.name_in(h.version)
                 ));
                 return Status::Error;
             }
@@ -193,8 +203,10 @@ unsafe fn with_instance<M: FmuModel>(
             let msg = panic_message(&*payload);
             // Logging itself must not unwind out of here.
             let _ = catch_unwind(AssertUnwindSafe(|| {
-                h.logger
-                    .fatal(&format!("{}: panic in the model: {msg}", f.name()));
+                h.logger.fatal(&format!(
+                    "{}: panic in the model: {msg}",
+                    f.name_in(h.version)
+                ));
                 let mut g = h.inner.lock().unwrap_or_else(|p| p.into_inner());
                 g.fail(Severity::Fatal);
             }));
@@ -306,6 +318,7 @@ pub unsafe fn instantiate<M: FmuModel>(
             magic: HANDLE_MAGIC,
             logger: logger.clone(),
             inner: Mutex::new(inst),
+            version: FmiVersion::Fmi2,
         });
         Ok(Box::into_raw(h) as fmi2Component)
     }));

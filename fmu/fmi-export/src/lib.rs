@@ -1,14 +1,18 @@
-//! # ves-fmi-export: the generic FMI 2.0 export layer
+//! # ves-fmi-export: the generic FMI 2.0 (and 3.0) export layer
 //!
 //! Every FMU of the project is a `cdylib` that implements [`FmuModel`] for its model type and
 //! invokes [`export_fmi2!`]`(ModelType)` once. That emits all `fmi2*` C symbols of both the
 //! Model Exchange and the Co-Simulation interface (fmpy looks up every one of them).
+//! [`export_fmi3!`]`(ModelType)` beside it emits the `fmi3*` API on the same instances, state
+//! machine and table ([`ffi3`]; the table's FMI 3.0 variables, arrays of its rows, are
+//! [`Table::fmi3_layout`], its FMI 3.0 model description
+//! [`Table::model_description_xml_fmi3`]).
 //!
 //! Architecture, outside in:
 //! - [`export_fmi2!`] — `#[no_mangle] extern "C"` shims with the exact C names, signature-checked
 //!   at compile time against the `fmi-sys` (bindgen of the official headers) function types.
-//! - [`ffi`] — the **only** module with `unsafe`: pointer/array checks (`n == 0` accepts NULL),
-//!   `fmi2Boolean` as C int, strings owned by the instance, FMU-state boxes, the importer's
+//! - [`ffi`] (and [`ffi3`], the FMI 3.0 functions on top of it) — the **only** modules with
+//!   `unsafe`: pointer/array checks (`n == 0` accepts NULL), `fmi2Boolean` as C int, strings owned by the instance, FMU-state boxes, the importer's
 //!   variadic logger called with a constant `"%s"` format, `catch_unwind` on every call
 //!   (panic → `fmi2Fatal`), one `Mutex` per instance (no globals, instances independent).
 //! - [`core`] — safe and generic: the FMI 2.0 state machine (Reference-FMUs masks; an illegal
@@ -35,8 +39,10 @@
 
 pub mod core;
 mod export;
+mod export3;
 pub mod fd;
 pub mod ffi;
+pub mod ffi3;
 pub mod grid;
 pub mod logger;
 pub mod meta;
@@ -46,7 +52,7 @@ pub mod state;
 pub mod table;
 pub mod uri;
 
-pub use crate::core::{Func, Instance, Mode};
+pub use crate::core::{FmiVersion, Func, Instance, Mode};
 pub use crate::logger::{Category, LogSink, Logger, Status, LOG_CATEGORIES};
 pub use crate::model::{
     EventInfo, FmuKind, FmuModel, InstantiateContext, ModelError, Severity, StepEvent, StepResult,

@@ -10,6 +10,7 @@
 //! ```text
 //! modelDescription.xml
 //! binaries/linux64/<modelIdentifier>.so     copied from the cargo-built cdylib
+//!   (binaries/x86_64-linux/… for FMI 3.0, [`FmuArchive::into_fmi3`])
 //! <extra files: documentation/…, resources/…>
 //! ```
 
@@ -37,6 +38,11 @@ pub fn perr(msg: impl Into<String>) -> PackageError {
     PackageError(msg.into())
 }
 
+/// Platform directory of the FMI 2.0 binary.
+pub const FMI2_PLATFORM: &str = "linux64";
+/// Platform directory of the FMI 3.0 binary (platform tuple `<arch>-<sys>`).
+pub const FMI3_PLATFORM: &str = "x86_64-linux";
+
 /// One archive entry: `(name, bytes, unix mode)`.
 pub type Entry = (String, Vec<u8>, u32);
 
@@ -51,6 +57,9 @@ pub struct FmuArchive {
     pub library: PathBuf,
     /// Further files (documentation, resources) as `(name, bytes, mode)`.
     pub extra: Vec<Entry>,
+    /// The platform directory of the binary: `linux64` (FMI 2.0) or `x86_64-linux` (the
+    /// FMI 3.0 platform tuple).
+    pub platform: &'static str,
 }
 
 /// What [`FmuArchive::write`] wrote.
@@ -72,7 +81,16 @@ impl FmuArchive {
             model_description_xml,
             library: library.to_owned(),
             extra: Vec::new(),
+            platform: FMI2_PLATFORM,
         }
+    }
+
+    /// The same archive as an FMI 3.0 FMU: `model_description_xml` (FMI 3.0) instead of the
+    /// FMI 2.0 one, the binary under `binaries/x86_64-linux/`.
+    pub fn into_fmi3(mut self, model_description_xml: String) -> Self {
+        self.model_description_xml = model_description_xml;
+        self.platform = FMI3_PLATFORM;
+        self
     }
 
     /// Adds a file (mode 0644), e.g. `documentation/index.html` or `resources/x.toml`.
@@ -97,7 +115,7 @@ impl FmuArchive {
                 0o644,
             ),
             (
-                format!("binaries/linux64/{}.so", self.model_identifier),
+                format!("binaries/{}/{}.so", self.platform, self.model_identifier),
                 so,
                 0o755,
             ),
@@ -417,6 +435,7 @@ mod tests {
                     0o644,
                 ),
             ],
+            platform: FMI2_PLATFORM,
         };
         let r1 = a.write(&dir.join("one.fmu")).unwrap();
         let r2 = a.write(&dir.join("two.fmu")).unwrap();

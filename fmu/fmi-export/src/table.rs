@@ -20,6 +20,7 @@
 use std::collections::HashMap;
 use std::fmt;
 
+use ves_modeldescription::fmi3::Fmi3Layout;
 use ves_modeldescription::{BaseType, FmuMeta, ModelDescription, VarSpec, VarType};
 
 use crate::core::{settable, Mode};
@@ -218,6 +219,8 @@ pub struct Table<M> {
     states: Vec<usize>,
     meta: FmuMeta,
     description: ModelDescription,
+    /// The FMI 3.0 variables (arrays of rows) of the same table.
+    fmi3: Fmi3Layout,
 }
 
 impl<M> fmt::Debug for Table<M> {
@@ -272,6 +275,7 @@ impl<M: 'static> Table<M> {
                 _ => None,
             })
             .collect();
+        let fmi3 = Fmi3Layout::from_specs(&specs);
         Ok(Table {
             vars,
             specs,
@@ -280,6 +284,7 @@ impl<M: 'static> Table<M> {
             states,
             meta,
             description,
+            fmi3,
         })
     }
 
@@ -311,6 +316,16 @@ impl<M: 'static> Table<M> {
     /// modelDescription.xml.
     pub fn model_description_xml(&self) -> Result<String, ves_modeldescription::Error> {
         self.description.to_xml_string()
+    }
+
+    /// The FMI 3.0 variables of the table ([`ves_modeldescription::fmi3`]).
+    pub fn fmi3_layout(&self) -> &Fmi3Layout {
+        &self.fmi3
+    }
+
+    /// The FMI 3.0 modelDescription.xml of the same table (`instantiationToken` = the GUID).
+    pub fn model_description_xml_fmi3(&self) -> Result<String, ves_modeldescription::Error> {
+        ves_modeldescription::fmi3::fmi3_xml(&self.description, &self.fmi3)
     }
 
     /// documentation/index.html: the variables table titled `title`.

@@ -120,6 +120,11 @@ impl log::Log for Capture {
             LOG.lock()
                 .unwrap()
                 .push((record.target().to_owned(), record.args().to_string()));
+        } else if record.module_path() == Some("fmu") {
+            // The FMI 3.0 importer's callback: target = category, no instance name.
+            LOG.lock()
+                .unwrap()
+                .push((FMI3.to_owned(), record.args().to_string()));
         }
     }
     fn flush(&self) {}
@@ -132,6 +137,10 @@ pub fn init_log() {
         log::set_max_level(log::LevelFilter::Trace);
     });
 }
+
+/// The instance name under which [`messages`] files what FMI 3.0 instances logged (the `fmi`
+/// crate's FMI 3.0 importer does not pass the instance name on).
+pub const FMI3: &str = "<fmi3>";
 
 /// Messages logged so far by the instance called `name`.
 pub fn messages(name: &str) -> Vec<String> {
