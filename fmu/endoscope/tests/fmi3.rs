@@ -239,3 +239,21 @@ fn every_variable_answers_get_and_bad_requests_are_errors() {
         .iter()
         .any(|m| m.contains("fmi3GetFloat32") && m.contains("no Float32 variables")));
 }
+
+/// Co-simulation with `eventModeUsed` is refused (the FMU declares `hasEventMode="false"`),
+/// with a message naming it; so is a second `fmi3EnterInitializationMode`.
+#[test]
+fn event_mode_and_out_of_order_calls_are_refused() {
+    assert!(import3()
+        .instantiate_cs("fmi3_event_mode", false, true, true, false, &[])
+        .is_err());
+    assert!(messages(FMI3)
+        .iter()
+        .any(|m| m.contains("eventModeUsed = true") && m.contains("hasEventMode")));
+    let mut b = cs3("fmi3_twice");
+    b.enter_initialization_mode(None, 0.0, None).unwrap();
+    assert!(b.enter_initialization_mode(None, 0.0, None).is_err());
+    assert!(messages(FMI3).iter().any(|m| m.contains(
+        "illegal call sequence: fmi3EnterInitializationMode in state InitializationMode"
+    )));
+}

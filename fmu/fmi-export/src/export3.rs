@@ -57,7 +57,7 @@ macro_rules! export_fmi3 {
                 resource_path: __s::fmi3String,
                 visible: __s::fmi3Boolean,
                 logging_on: __s::fmi3Boolean,
-                _event_mode_used: __s::fmi3Boolean,
+                event_mode_used: __s::fmi3Boolean,
                 _early_return_allowed: __s::fmi3Boolean,
                 _required_intermediate: *const Vr,
                 _n_required_intermediate: usize,
@@ -65,8 +65,19 @@ macro_rules! export_fmi3 {
                 log: __s::fmi3LogMessageCallback,
                 _intermediate_update: __s::fmi3IntermediateUpdateCallback,
             ) -> I {
-                // hasEventMode and providesIntermediateUpdate are false: eventModeUsed,
-                // earlyReturnAllowed and the intermediate variables have no effect.
+                // providesIntermediateUpdate is false and no step returns early: the
+                // intermediate variables and earlyReturnAllowed have no effect. hasEventMode
+                // is false: eventModeUsed = true is refused.
+                if event_mode_used {
+                    return unsafe {
+                        __f3::refuse_instantiation(
+                            env,
+                            log,
+                            "fmi3InstantiateCoSimulation: eventModeUsed = true, but this FMU \
+                             declares hasEventMode=\"false\"",
+                        )
+                    };
+                }
                 unsafe {
                     __f3::instantiate::<$model>(
                         $crate::FmuKind::CoSimulation,
@@ -87,7 +98,14 @@ macro_rules! export_fmi3 {
                 _lock: __s::fmi3LockPreemptionCallback,
                 _unlock: __s::fmi3UnlockPreemptionCallback,
             ) -> I {
-                unsafe { __f3::instantiate_scheduled_execution(env, log) }
+                unsafe {
+                    __f3::refuse_instantiation(
+                        env,
+                        log,
+                        "fmi3InstantiateScheduledExecution: this FMU implements Model Exchange \
+                         and Co-Simulation only",
+                    )
+                }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi3FreeInstance(c: I) {

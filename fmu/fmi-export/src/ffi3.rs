@@ -141,22 +141,19 @@ pub unsafe fn instantiate<M: FmuModel>(
     }
 }
 
-/// `fmi3InstantiateScheduledExecution`: not supported (logged through the callback; NULL).
+/// An instantiation this FMU refuses (Scheduled Execution; Co-Simulation with
+/// `eventModeUsed`): `message` through the importer's callback, NULL.
 ///
 /// # Safety
-/// C contract of the FMI function.
-pub unsafe fn instantiate_scheduled_execution(
+/// C contract of the FMI instantiate functions (`log_message` and `env` from the importer).
+pub unsafe fn refuse_instantiation(
     env: fmi3InstanceEnvironment,
     log_message: fmi3LogMessageCallback,
+    message: &str,
 ) -> fmi3Instance {
     let sink: Option<Box<dyn LogSink>> =
         log_message.map(|lg| Box::new(CallbackSink3 { logger: lg, env }) as Box<dyn LogSink>);
-    let _ = catch_unwind(AssertUnwindSafe(|| {
-        Logger::new(sink, true).error(
-            "fmi3InstantiateScheduledExecution: this FMU implements Model Exchange and \
-             Co-Simulation only",
-        )
-    }));
+    let _ = catch_unwind(AssertUnwindSafe(|| Logger::new(sink, true).error(message)));
     ptr::null_mut()
 }
 
