@@ -239,10 +239,10 @@ pub struct SolverStats {
     /// moved along the colon).
     #[serde(default)]
     pub relayouts: u64,
-    /// Builds of the restricted program, each one a new Clarabel solver: a change of the set
-    /// of posed contact slots (see [`crate::contact::slots::CANDIDATE_GAP`]), and also the
-    /// first solve after a relayout, which replaces the solver (so this count includes
-    /// `relayouts`).
+    /// Changes of the set of posed contact slots (see
+    /// [`crate::contact::slots::CANDIDATE_GAP`]), each one a new Clarabel solver. The first
+    /// build of the run and the first build after each relayout (which replaces the solver)
+    /// are not counted: those are in `relayouts`.
     #[serde(default)]
     pub slot_set_changes: u64,
     /// Left-out slots that the solution violated (added back).

@@ -270,9 +270,13 @@ impl ConicSolver {
     ) -> Result<Solution<'_>, SolveFailure> {
         let t0 = Instant::now();
         if self.restriction.included != included {
+            // A change of the posed set of a built program; not the first build (of the run,
+            // or after a relayout, which replaces this solver).
+            if self.solver.is_some() {
+                self.rebuilds += 1;
+            }
             self.restriction = Restriction::build(layout, included);
             self.solver = None;
-            self.rebuilds += 1;
         }
         let settings = self.solver.is_none().then(|| self.settings());
         let r = &mut self.restriction;
@@ -371,7 +375,8 @@ impl ConicSolver {
         &self.restriction
     }
 
-    /// Times the set of included slots changed (each one a new Clarabel solver).
+    /// Times the set of included slots changed after the first build (each one a new
+    /// Clarabel solver; the first build of this solver is not counted).
     #[must_use]
     pub fn rebuilds(&self) -> u64 {
         self.rebuilds
