@@ -689,6 +689,92 @@ fn real_of(e: &ScalarVariable) -> &RealVar {
     }
 }
 
+/// The FMI 3.0 variables as a self-contained HTML page (the FMI 3.0 FMU's
+/// `documentation/index.html`): one row per FMI 3.0 variable with its value reference, type,
+/// dimensions, causality, variability, initial, start (all elements), unit and description,
+/// the independent variable first.
+pub fn documentation_html(title: &str, specs: &[VarSpec], layout: &Fmi3Layout) -> String {
+    use crate::documentation::escape_html;
+    use std::fmt::Write as _;
+    let title = escape_html(title);
+    let mut h = String::new();
+    h.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n");
+    let _ = writeln!(h, "<title>{title}</title>");
+    h.push_str(
+        "<style>\n\
+         body { font-family: sans-serif; margin: 2em; }\n\
+         table { border-collapse: collapse; }\n\
+         th, td { border: 1px solid #999; padding: 0.25em 0.5em; text-align: left; vertical-align: top; }\n\
+         th { background: #eee; }\n\
+         td.num { text-align: right; font-family: monospace; }\n\
+         </style>\n</head>\n<body>\n",
+    );
+    let _ = writeln!(h, "<h1>{title}</h1>");
+    h.push_str(
+        "<p>FMI 3.0 value references are unique across types; an array's elements are in \
+         row-major order (<code>nValues</code> counts elements).</p>\n<table>\n<thead>\n\
+         <tr><th>Name</th><th>Value reference</th><th>Type</th><th>Dimensions</th>\
+         <th>Causality</th><th>Variability</th><th>Initial</th><th>Start</th><th>Unit</th>\
+         <th>Description</th></tr>\n</thead>\n<tbody>\n",
+    );
+    let _ = writeln!(
+        h,
+        "<tr><td><code>time</code></td><td class=\"num\">{TIME_VR}</td><td>Float64</td>\
+         <td></td><td>independent</td><td>continuous</td><td></td><td></td><td>s</td>\
+         <td>Simulation time</td></tr>"
+    );
+    for v in &layout.vars {
+        let first = &specs[v.rows[0]];
+        let initial = match (first.initial, first.effective_initial()) {
+            (Some(i), _) => i.as_str().to_owned(),
+            (None, Some(i)) => format!("{i} (default)"),
+            (None, None) => String::new(),
+        };
+        let starts: Vec<String> = v
+            .rows
+            .iter()
+            .filter_map(|&r| match &specs[r].ty {
+                VarType::Real { start, .. } => start.and_then(format_f64),
+                VarType::Integer { start, .. } => start.map(|s| s.to_string()),
+                VarType::Boolean { start } => start.map(|s| s.to_string()),
+                VarType::String { start } => start.as_ref().map(|s| format!("\"{s}\"")),
+            })
+            .collect();
+        let unit = match &first.ty {
+            VarType::Real { unit, .. } => unit.clone().unwrap_or_default(),
+            _ => String::new(),
+        };
+        let description = if v.dims.is_empty() {
+            first.description.clone()
+        } else {
+            let d: Vec<&str> = v
+                .rows
+                .iter()
+                .map(|&r| specs[r].description.as_str())
+                .collect();
+            array_description(&d)
+        };
+        let dims: Vec<String> = v.dims.iter().map(usize::to_string).collect();
+        let _ = writeln!(
+            h,
+            "<tr><td><code>{}</code></td><td class=\"num\">{}</td><td>{}</td><td>{}</td>\
+             <td>{}</td><td>{}</td><td>{}</td><td class=\"num\">{}</td><td>{}</td><td>{}</td></tr>",
+            escape_html(&v.name),
+            v.value_reference,
+            element_name(v.base),
+            dims.join(" × "),
+            first.causality,
+            first.variability,
+            escape_html(&initial),
+            escape_html(&starts.join(" ")),
+            escape_html(&unit),
+            escape_html(&description),
+        );
+    }
+    h.push_str("</tbody>\n</table>\n</body>\n</html>\n");
+    h
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -814,6 +900,29 @@ mod tests {
         assert!(
             xml.contains(r#"<ContinuousStateDerivative valueReference="2""#),
             "{xml}"
+        );
+    }
+
+    #[test]
+    fn documentation_lists_the_fmi3_variables() {
+        let specs = vec![
+            real("a[1]", 0, Causality::Output, None),
+            real("a[2]", 1, Causality::Output, None),
+            real("d", 7, Causality::Output, None),
+        ];
+        let l = Fmi3Layout::from_specs(&specs);
+        let html = documentation_html("T", &specs, &l);
+        assert!(
+            html.contains("<code>time</code></td><td class=\"num\">0</td>"),
+            "{html}"
+        );
+        assert!(
+            html.contains("<code>a</code></td><td class=\"num\">1</td><td>Float64</td><td>2</td>"),
+            "{html}"
+        );
+        assert!(
+            html.contains("<code>d</code></td><td class=\"num\">2</td>"),
+            "{html}"
         );
     }
 

@@ -54,6 +54,11 @@ check(md3.instantiationToken == md2.guid,
       f"instantiationToken {md3.instantiationToken} == FMI 2.0 guid {md2.guid}")
 tip = next(v for v in md3.modelVariables if v.name == "tip_position")
 check([d.start for d in tip.dimensions] == [3], f"tip_position is an array of 3: {tip.dimensions}")
+import zipfile  # noqa: E402
+with zipfile.ZipFile(FMU3) as z:
+    doc = z.read("documentation/index.html").decode()
+check(f'<code>tip_position</code></td><td class="num">{tip.valueReference}</td>' in doc,
+      f"documentation/index.html lists the FMI 3.0 variables (tip_position, vr {tip.valueReference})")
 
 # ---- 2. the same runs through both APIs ----
 cs2 = simulate_fmu(FMU2, fmi_type="CoSimulation", stop_time=3.0, output_interval=0.1,

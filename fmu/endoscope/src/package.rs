@@ -174,12 +174,16 @@ pub fn archive(library: &Path) -> Result<FmuArchive, PackageError> {
 /// The FMI 3.0 VesEndoscope (`ves fmu build --fmi 3`): the same binary (it exports the
 /// `fmi3*` API beside the `fmi2*` one), the FMI 3.0 modelDescription.xml of the same table
 /// (arrays as array variables, `instantiationToken` = the FMI 2.0 GUID), the binary under
-/// `binaries/x86_64-linux/`, the same documentation, reference result and scenarios.
+/// `binaries/x86_64-linux/`, the FMI 3.0 variables as documentation, the same reference result
+/// and scenarios.
 pub fn archive_fmi3(library: &Path) -> Result<FmuArchive, PackageError> {
     let xml = vars::table()
         .model_description_xml_fmi3()
         .map_err(|e| perr(format!("FMI 3.0 modelDescription.xml: {e}")))?;
-    Ok(archive(library)?.into_fmi3(xml))
+    Ok(archive(library)?.into_fmi3(xml).replacing_file(
+        "documentation/index.html",
+        vars::table().documentation_html_fmi3("VesEndoscope FMU (FMI 3.0): model variables"),
+    ))
 }
 
 /// The scenario-exact FMU of [`scenario_archive`] as FMI 3.0 (`ves fmu build --fmi 3
@@ -193,7 +197,15 @@ pub fn scenario_archive_fmi3(
         .table
         .model_description_xml_fmi3()
         .map_err(|e| perr(format!("FMI 3.0 modelDescription.xml: {e}")))?;
-    Ok(scenario_archive(library, scenario_text)?.into_fmi3(xml))
+    let name = v.layout.scenario().name.clone();
+    Ok(scenario_archive(library, scenario_text)?
+        .into_fmi3(xml)
+        .replacing_file(
+            "documentation/index.html",
+            v.table.documentation_html_fmi3(&format!(
+                "VesEndoscope FMU (FMI 3.0) for \"{name}\": model variables"
+            )),
+        ))
 }
 
 /// A scenario-exact FMU (`ves fmu build --scenario FILE`): the same binary, the table of

@@ -93,6 +93,12 @@ impl FmuArchive {
         self
     }
 
+    /// Replaces the file `name` (or adds it, mode 0644).
+    pub fn replacing_file(mut self, name: &str, bytes: impl Into<Vec<u8>>) -> Self {
+        self.extra.retain(|e| e.0 != name);
+        self.with_file(name, bytes)
+    }
+
     /// Adds a file (mode 0644), e.g. `documentation/index.html` or `resources/x.toml`.
     pub fn with_file(mut self, name: impl Into<String>, bytes: impl Into<Vec<u8>>) -> Self {
         self.extra.push((name.into(), bytes.into(), 0o644));

@@ -328,6 +328,12 @@ impl<M: 'static> Table<M> {
         ves_modeldescription::fmi3::fmi3_xml(&self.description, &self.fmi3)
     }
 
+    /// documentation/index.html of the FMI 3.0 FMU: its variables (value references of the
+    /// FMI 3.0 layout) titled `title`.
+    pub fn documentation_html_fmi3(&self, title: &str) -> String {
+        ves_modeldescription::fmi3::documentation_html(title, &self.specs, &self.fmi3)
+    }
+
     /// documentation/index.html: the variables table titled `title`.
     pub fn documentation_html(&self, title: &str) -> String {
         ves_modeldescription::documentation::variables_html_titled(title, &self.specs)
