@@ -85,6 +85,20 @@ fn packages(model: Model) -> Vec<&'static FmuPackage> {
     }
 }
 
+/// The VesEndoscope shared library: `library` as given, or built with cargo.
+fn endoscope_library(
+    library: Option<PathBuf>,
+    debug: bool,
+    target: &std::path::Path,
+) -> Result<PathBuf> {
+    match library {
+        Some(l) => Ok(l),
+        None => ves_endoscope_fmu::package::PACKAGE
+            .cargo_build(if debug { "debug" } else { "release" }, target, false)
+            .context("building the VesEndoscope binary"),
+    }
+}
+
 pub fn run(action: FmuAction) -> Result<()> {
     match action {
         FmuAction::Slot => {
@@ -119,12 +133,7 @@ pub fn run(action: FmuAction) -> Result<()> {
             }
             let target = pkg::target_dir();
             let k = &ves_endoscope_fmu::package::PACKAGE;
-            let lib = match library {
-                Some(l) => l,
-                None => k
-                    .cargo_build(if debug { "debug" } else { "release" }, &target, false)
-                    .context("building the VesEndoscope binary")?,
-            };
+            let lib = endoscope_library(library, debug, &target)?;
             let stem = scenario
                 .file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
@@ -166,12 +175,7 @@ pub fn run(action: FmuAction) -> Result<()> {
                 }
                 let target = pkg::target_dir();
                 let k = &ves_endoscope_fmu::package::PACKAGE;
-                let lib = match library {
-                    Some(l) => l,
-                    None => k
-                        .cargo_build(if debug { "debug" } else { "release" }, &target, false)
-                        .context("building the VesEndoscope binary")?,
-                };
+                let lib = endoscope_library(library, debug, &target)?;
                 let out = out.unwrap_or_else(|| {
                     target
                         .join("fmu")

@@ -27,16 +27,9 @@ fn float(x: Option<f64>) -> String {
         .unwrap_or_default()
 }
 
-/// A self-contained HTML page (inline CSS, no scripts or external resources) with one
-/// table row per variable: name, value reference, causality, variability, initial
-/// (the explicit value, or the FMI default marked "(default)"), type, start, unit and
-/// description. All table content is HTML-escaped.
-pub fn variables_html(vars: &[VarSpec]) -> String {
-    variables_html_titled("Model variables", vars)
-}
-
-/// [`variables_html`] with a custom page title / heading.
-pub fn variables_html_titled(title: &str, vars: &[VarSpec]) -> String {
+/// The start of a variables page: doctype, head with the inline style, `<body>` and the
+/// `<h1>` heading `title` (escaped).
+pub(crate) fn page_head(title: &str) -> String {
     let title = escape_html(title);
     let mut h = String::new();
     h.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n");
@@ -51,6 +44,20 @@ pub fn variables_html_titled(title: &str, vars: &[VarSpec]) -> String {
          </style>\n</head>\n<body>\n",
     );
     let _ = writeln!(h, "<h1>{title}</h1>");
+    h
+}
+
+/// A self-contained HTML page (inline CSS, no scripts or external resources) with one
+/// table row per variable: name, value reference, causality, variability, initial
+/// (the explicit value, or the FMI default marked "(default)"), type, start, unit and
+/// description. All table content is HTML-escaped.
+pub fn variables_html(vars: &[VarSpec]) -> String {
+    variables_html_titled("Model variables", vars)
+}
+
+/// [`variables_html`] with a custom page title / heading.
+pub fn variables_html_titled(title: &str, vars: &[VarSpec]) -> String {
+    let mut h = page_head(title);
     h.push_str(
         "<table>\n<thead>\n<tr><th>Name</th><th>Value reference</th><th>Causality</th>\
          <th>Variability</th><th>Initial</th><th>Type</th><th>Start</th><th>Unit</th>\

@@ -26,7 +26,9 @@ use crate::model::{
     ModelDescription, RealVar, ScalarType, ScalarVariable, SimpleTypeKind, Unknown,
 };
 use crate::table::{BaseType, Causality, VarSpec, VarType};
-use crate::write::{base_unit, format_f64, Out, Tag};
+use crate::write::{
+    format_f64, write_default_experiment, write_log_categories, write_units, Out, Tag,
+};
 
 /// One FMI 3.0 variable: a scalar (`dims` empty, one row) or an array of table rows.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -318,36 +320,7 @@ pub fn fmi3_xml(md: &ModelDescription, layout: &Fmi3Layout) -> Result<String, Er
         out.empty(t)?;
     }
 
-    if !md.unit_definitions.is_empty() {
-        out.open("UnitDefinitions")?;
-        for u in &md.unit_definitions {
-            let mut t = Tag::new("Unit");
-            t.s("name", &u.name)?;
-            if u.base_unit.is_none() && u.display_units.is_empty() {
-                out.empty(t)?;
-                continue;
-            }
-            out.start(t)?;
-            if let Some(b) = &u.base_unit {
-                let mut t = Tag::new("BaseUnit");
-                base_unit(&mut t, b)?;
-                out.empty(t)?;
-            }
-            for d in &u.display_units {
-                let mut t = Tag::new("DisplayUnit");
-                t.s("name", &d.name)?;
-                if d.factor != 1.0 {
-                    t.f("factor", d.factor)?;
-                }
-                if d.offset != 0.0 {
-                    t.f("offset", d.offset)?;
-                }
-                out.empty(t)?;
-            }
-            out.end("Unit")?;
-        }
-        out.end("UnitDefinitions")?;
-    }
+    write_units(&mut out, &md.unit_definitions)?;
 
     let generated = generated_types(md, layout);
     if !md.type_definitions.is_empty() || !generated.is_empty() {
@@ -404,24 +377,8 @@ pub fn fmi3_xml(md: &ModelDescription, layout: &Fmi3Layout) -> Result<String, Er
         out.end("TypeDefinitions")?;
     }
 
-    if !md.log_categories.is_empty() {
-        out.open("LogCategories")?;
-        for c in &md.log_categories {
-            let mut t = Tag::new("Category");
-            t.s("name", &c.name)?.os("description", &c.description)?;
-            out.empty(t)?;
-        }
-        out.end("LogCategories")?;
-    }
-
-    if let Some(de) = &md.default_experiment {
-        let mut t = Tag::new("DefaultExperiment");
-        t.of("startTime", de.start_time)?
-            .of("stopTime", de.stop_time)?
-            .of("tolerance", de.tolerance)?
-            .of("stepSize", de.step_size)?;
-        out.empty(t)?;
-    }
+    write_log_categories(&mut out, &md.log_categories)?;
+    write_default_experiment(&mut out, &md.default_experiment)?;
 
     out.open("ModelVariables")?;
     {
@@ -694,22 +651,9 @@ fn real_of(e: &ScalarVariable) -> &RealVar {
 /// dimensions, causality, variability, initial, start (all elements), unit and description,
 /// the independent variable first.
 pub fn documentation_html(title: &str, specs: &[VarSpec], layout: &Fmi3Layout) -> String {
-    use crate::documentation::escape_html;
+    use crate::documentation::{escape_html, page_head};
     use std::fmt::Write as _;
-    let title = escape_html(title);
-    let mut h = String::new();
-    h.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n");
-    let _ = writeln!(h, "<title>{title}</title>");
-    h.push_str(
-        "<style>\n\
-         body { font-family: sans-serif; margin: 2em; }\n\
-         table { border-collapse: collapse; }\n\
-         th, td { border: 1px solid #999; padding: 0.25em 0.5em; text-align: left; vertical-align: top; }\n\
-         th { background: #eee; }\n\
-         td.num { text-align: right; font-family: monospace; }\n\
-         </style>\n</head>\n<body>\n",
-    );
-    let _ = writeln!(h, "<h1>{title}</h1>");
+    let mut h = page_head(title);
     h.push_str(
         "<p>FMI 3.0 value references are unique across types; an array's elements are in \
          row-major order (<code>nValues</code> counts elements).</p>\n<table>\n<thead>\n\

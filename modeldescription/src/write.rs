@@ -21,7 +21,10 @@ use quick_xml::name::QName;
 use quick_xml::Writer;
 
 use crate::error::Error;
-use crate::model::{BaseUnit, ModelDescription, RealTypeDef, ScalarType, SimpleTypeKind, Unknown};
+use crate::model::{
+    BaseUnit, DefaultExperiment, LogCategory, ModelDescription, RealTypeDef, ScalarType,
+    SimpleTypeKind, Unit, Unknown,
+};
 
 /// Formats a finite `f64` so that it parses back (Rust `str::parse`, `xs:double`,
 /// C `strtod`) to exactly the same value.
@@ -226,6 +229,71 @@ pub(crate) fn base_unit(t: &mut Tag, b: &BaseUnit) -> Result<(), Error> {
     Ok(())
 }
 
+/// `<UnitDefinitions>` (omitted when empty; FMI 2.0 and 3.0 write it alike).
+pub(crate) fn write_units(out: &mut Out, units: &[Unit]) -> Result<(), Error> {
+    if units.is_empty() {
+        return Ok(());
+    }
+    out.open("UnitDefinitions")?;
+    for u in units {
+        let mut t = Tag::new("Unit");
+        t.s("name", &u.name)?;
+        if u.base_unit.is_none() && u.display_units.is_empty() {
+            out.empty(t)?;
+            continue;
+        }
+        out.start(t)?;
+        if let Some(b) = &u.base_unit {
+            let mut t = Tag::new("BaseUnit");
+            base_unit(&mut t, b)?;
+            out.empty(t)?;
+        }
+        for d in &u.display_units {
+            let mut t = Tag::new("DisplayUnit");
+            t.s("name", &d.name)?;
+            if d.factor != 1.0 {
+                t.f("factor", d.factor)?;
+            }
+            if d.offset != 0.0 {
+                t.f("offset", d.offset)?;
+            }
+            out.empty(t)?;
+        }
+        out.end("Unit")?;
+    }
+    out.end("UnitDefinitions")
+}
+
+/// `<LogCategories>` (omitted when empty; FMI 2.0 and 3.0 write it alike).
+pub(crate) fn write_log_categories(out: &mut Out, categories: &[LogCategory]) -> Result<(), Error> {
+    if categories.is_empty() {
+        return Ok(());
+    }
+    out.open("LogCategories")?;
+    for c in categories {
+        let mut t = Tag::new("Category");
+        t.s("name", &c.name)?.os("description", &c.description)?;
+        out.empty(t)?;
+    }
+    out.end("LogCategories")
+}
+
+/// `<DefaultExperiment>` if any (FMI 2.0 and 3.0 write it alike).
+pub(crate) fn write_default_experiment(
+    out: &mut Out,
+    de: &Option<DefaultExperiment>,
+) -> Result<(), Error> {
+    if let Some(de) = de {
+        let mut t = Tag::new("DefaultExperiment");
+        t.of("startTime", de.start_time)?
+            .of("stopTime", de.stop_time)?
+            .of("tolerance", de.tolerance)?
+            .of("stepSize", de.step_size)?;
+        out.empty(t)?;
+    }
+    Ok(())
+}
+
 fn unknowns(out: &mut Out, name: &'static str, list: &[Unknown]) -> Result<(), Error> {
     if list.is_empty() {
         return Ok(());
@@ -328,36 +396,7 @@ impl ModelDescription {
             out.empty(t)?;
         }
 
-        if !self.unit_definitions.is_empty() {
-            out.open("UnitDefinitions")?;
-            for u in &self.unit_definitions {
-                let mut t = Tag::new("Unit");
-                t.s("name", &u.name)?;
-                if u.base_unit.is_none() && u.display_units.is_empty() {
-                    out.empty(t)?;
-                    continue;
-                }
-                out.start(t)?;
-                if let Some(b) = &u.base_unit {
-                    let mut t = Tag::new("BaseUnit");
-                    base_unit(&mut t, b)?;
-                    out.empty(t)?;
-                }
-                for d in &u.display_units {
-                    let mut t = Tag::new("DisplayUnit");
-                    t.s("name", &d.name)?;
-                    if d.factor != 1.0 {
-                        t.f("factor", d.factor)?;
-                    }
-                    if d.offset != 0.0 {
-                        t.f("offset", d.offset)?;
-                    }
-                    out.empty(t)?;
-                }
-                out.end("Unit")?;
-            }
-            out.end("UnitDefinitions")?;
-        }
+        write_units(&mut out, &self.unit_definitions)?;
 
         if !self.type_definitions.is_empty() {
             out.open("TypeDefinitions")?;
@@ -386,24 +425,8 @@ impl ModelDescription {
             out.end("TypeDefinitions")?;
         }
 
-        if !self.log_categories.is_empty() {
-            out.open("LogCategories")?;
-            for c in &self.log_categories {
-                let mut t = Tag::new("Category");
-                t.s("name", &c.name)?.os("description", &c.description)?;
-                out.empty(t)?;
-            }
-            out.end("LogCategories")?;
-        }
-
-        if let Some(de) = &self.default_experiment {
-            let mut t = Tag::new("DefaultExperiment");
-            t.of("startTime", de.start_time)?
-                .of("stopTime", de.stop_time)?
-                .of("tolerance", de.tolerance)?
-                .of("stepSize", de.step_size)?;
-            out.empty(t)?;
-        }
+        write_log_categories(&mut out, &self.log_categories)?;
+        write_default_experiment(&mut out, &self.default_experiment)?;
 
         out.open("ModelVariables")?;
         for v in &self.model_variables {

@@ -282,7 +282,7 @@ pub unsafe fn instantiate<M: FmuModel>(
         }) as Box<dyn LogSink>
     });
     let logger = Logger::new(sink, logging_on != 0);
-    let result = catch_unwind(AssertUnwindSafe(|| -> Result<fmi2Component, String> {
+    new_handle(&logger, "fmi2Instantiate", FmiVersion::Fmi2, || {
         let name = name_owned.as_deref().ok_or("instanceName is NULL")?;
         let kind = match fmu_type {
             sys::fmi2Type_fmi2ModelExchange => FmuKind::ModelExchange,
@@ -304,34 +304,48 @@ pub unsafe fn instantiate<M: FmuModel>(
             // SAFETY: non-NULL C string from the importer.
             Some(unsafe { CStr::from_ptr(resource_location) }.to_string_lossy())
         };
-        let Some(inst) = Instance::<M>::create(
+        Ok(Instance::<M>::create(
             name,
             kind,
             &guid,
             resource.as_deref(),
             visible != 0,
             logger.clone(),
-        ) else {
+        ))
+    })
+}
+
+/// Runs `create` (an instance, `None` if it refused and logged why, or an error to log as
+/// `"<func>: <error>"`) under `catch_unwind` and boxes the instance as the handle the importer
+/// gets (NULL on refusal, error or panic). Shared by the FMI 2.0 and 3.0 instantiate functions.
+pub(crate) fn new_handle<M: FmuModel>(
+    logger: &Logger,
+    func: &str,
+    version: FmiVersion,
+    create: impl FnOnce() -> Result<Option<Instance<M>>, String>,
+) -> fmi2Component {
+    let result = catch_unwind(AssertUnwindSafe(|| -> Result<fmi2Component, String> {
+        let Some(inst) = create()? else {
             return Ok(ptr::null_mut()); // reason already logged
         };
         let h = Box::new(Handle {
             magic: HANDLE_MAGIC,
             logger: logger.clone(),
             inner: Mutex::new(inst),
-            version: FmiVersion::Fmi2,
+            version,
         });
         Ok(Box::into_raw(h) as fmi2Component)
     }));
     match result {
         Ok(Ok(c)) => c,
         Ok(Err(msg)) => {
-            logger.error(&format!("fmi2Instantiate: {msg}"));
+            logger.error(&format!("{func}: {msg}"));
             ptr::null_mut()
         }
         Err(payload) => {
             let msg = panic_message(&*payload);
             let _ = catch_unwind(AssertUnwindSafe(|| {
-                logger.fatal(&format!("fmi2Instantiate: panic in the model: {msg}"))
+                logger.fatal(&format!("{func}: panic in the model: {msg}"))
             }));
             ptr::null_mut()
         }

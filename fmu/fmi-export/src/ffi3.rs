@@ -18,7 +18,6 @@
 use std::ffi::{c_char, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::ptr;
-use std::sync::Mutex;
 
 pub use fmi_sys::fmi3 as sys;
 use sys::{
@@ -30,8 +29,7 @@ use ves_modeldescription::BaseType;
 
 use crate::core::{FmiVersion, Func, Instance};
 use crate::ffi::{
-    self, c_str, handle, out_ref, panic_message, slice, slice_mut, to_cstring_lossy, with_instance,
-    Handle, HANDLE_MAGIC,
+    self, c_str, handle, new_handle, out_ref, slice, slice_mut, to_cstring_lossy, with_instance,
 };
 use crate::logger::{LogSink, Logger, Status};
 use crate::model::{FmuKind, FmuModel, ModelError, Severity};
@@ -90,7 +88,7 @@ pub unsafe fn instantiate<M: FmuModel>(
         FmuKind::ModelExchange => "fmi3InstantiateModelExchange",
         FmuKind::CoSimulation => "fmi3InstantiateCoSimulation",
     };
-    let result = catch_unwind(AssertUnwindSafe(|| -> Result<fmi3Instance, String> {
+    new_handle(&logger, func, FmiVersion::Fmi3, || {
         if instance_name.is_null() {
             return Err("instanceName is NULL".into());
         }
@@ -107,38 +105,15 @@ pub unsafe fn instantiate<M: FmuModel>(
             // SAFETY: non-NULL C string from the importer.
             Some(unsafe { CStr::from_ptr(resource_path) }.to_string_lossy())
         };
-        let Some(inst) = Instance::<M>::create_fmi3(
+        Ok(Instance::<M>::create_fmi3(
             &name,
             kind,
             &token,
             resource.as_deref(),
             visible,
             logger.clone(),
-        ) else {
-            return Ok(ptr::null_mut()); // reason already logged
-        };
-        let h = Box::new(Handle {
-            magic: HANDLE_MAGIC,
-            logger: logger.clone(),
-            inner: Mutex::new(inst),
-            version: FmiVersion::Fmi3,
-        });
-        Ok(Box::into_raw(h) as fmi3Instance)
-    }));
-    match result {
-        Ok(Ok(c)) => c,
-        Ok(Err(msg)) => {
-            logger.error(&format!("{func}: {msg}"));
-            ptr::null_mut()
-        }
-        Err(payload) => {
-            let msg = panic_message(&*payload);
-            let _ = catch_unwind(AssertUnwindSafe(|| {
-                logger.fatal(&format!("{func}: panic in the model: {msg}"))
-            }));
-            ptr::null_mut()
-        }
-    }
+        ))
+    })
 }
 
 /// An instantiation this FMU refuses (Scheduled Execution; Co-Simulation with
