@@ -372,6 +372,9 @@ describe("live stream from a running simulation", () => {
     await page.waitForTimeout(1000);
     const n1 = (await page.evaluate(() => window.__ves.state())).received;
     assert.ok(n1 - n0 >= 30, `${n1 - n0} frames in 1 s`);
+    // The endoscopic view of a streamed frame: once seen blank in one CI run of 2026-12-23
+    // (0.0 % drawn, not reproduced in 3 reruns); it must be drawn within 5 s of streaming.
+    await until(page, "endoscopic view drawn", () => window.__ves.pixelStats("endo").drawn > 0.3, null, 5000);
     await screenshots(page, "live");
     await assertNotBlank(page);
     // While streaming: the drawn scope is at the nodes of the frame the page holds.
