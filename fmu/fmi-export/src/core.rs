@@ -470,6 +470,10 @@ impl<M: FmuModel> Instance<M> {
         visible: bool,
         logger: Logger,
     ) -> Option<Self> {
+        if instance_name.is_empty() {
+            logger.error("fmi2Instantiate: instanceName is empty");
+            return None;
+        }
         let resource_dir = match resource_location {
             None => None,
             Some(uri) => match resource_dir_from_uri(uri) {
@@ -560,8 +564,12 @@ impl<M: FmuModel> Instance<M> {
             return None;
         }
         let Some(caps) = table.capabilities().interface(kind) else {
+            let what = match version {
+                FmiVersion::Fmi2 => "fmuType ",
+                FmiVersion::Fmi3 => "",
+            };
             logger.error(&format!(
-                "{func}: {} is not supported by this FMU",
+                "{func}: {what}{} is not supported by this FMU",
                 kind.name()
             ));
             return None;
