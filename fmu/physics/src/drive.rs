@@ -18,6 +18,37 @@ use crate::scope::chain::add_node;
 use crate::scope::ScopeModel;
 use crate::sim::DriveInputs;
 
+/// Default time constant of the model-exchange drive servo
+/// ([`crate::scenario::DriveSpec::servo_time_constant`]) [s]: 1 ms, a tenth of the 10 ms
+/// the handle's fastest prescribed motions (a hand's 1–10 Hz) change over, and ten times
+/// the scope's own axial relaxation time, so it adds no stiffer mode to the rates.
+pub const SERVO_TIME_CONSTANT: f64 = 1e-3;
+
+/// Rates of the motion drive's two targets (model exchange).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DriveRates {
+    /// d/dt of the insertion depth [m/s].
+    pub insertion: f64,
+    /// d/dt of the roll angle [rad/s].
+    pub roll: f64,
+}
+
+/// The handle's axial and roll velocities of the rate problem in motion mode: the
+/// feed-forward rates `ff` plus the servo `(target − actual)/τ` towards the targets.
+#[must_use]
+pub fn servo_rates(
+    tau: f64,
+    targets: &DriveInputs,
+    depth: f64,
+    roll: f64,
+    ff: &DriveRates,
+) -> DriveRates {
+    DriveRates {
+        insertion: ff.insertion + (targets.insertion_depth - depth) / tau,
+        roll: ff.roll + (targets.roll_angle - roll) / tau,
+    }
+}
+
 /// Number of equality rows of the drive mode: the lateral pin (2) and the axial row, plus
 /// the roll row in motion mode. In force mode only the lateral pin and (unused) axial slot
 /// are posed as the first two rows.
@@ -44,20 +75,29 @@ pub fn assemble_root(
     if sc.drive.mode != DriveMode::Force {
         return;
     }
+    add_hand_admittance(sc, layout, axis, h, h_nz);
+    add_node(f, 0, &(axis * inputs.thrust_force));
+    f[tdof(0)] += inputs.twist_torque;
+}
+
+/// In force mode: adds `w` times the hand's admittance (c_h a aᵀ on the handle node, c_r on
+/// the root roll) to `p_nz` (w = h for the step's H, 1 for the rate problem's D).
+pub fn add_hand_admittance(sc: &Scenario, layout: &Layout, axis: &V3, w: f64, p_nz: &mut [f64]) {
+    if sc.drive.mode != DriveMode::Force {
+        return;
+    }
     let d = &sc.drive;
-    h_nz[layout.diag_idx[tdof(0)]] += h * d.hand_roll_damping;
+    p_nz[layout.diag_idx[tdof(0)]] += w * d.hand_roll_damping;
     let aat = axis * axis.transpose();
     let idx0 = &layout.axial_idx[0];
     for r in 0..3 {
         for c in 0..3 {
             let id = idx0[r * 6 + c];
             if id != NONE {
-                h_nz[id] += h * d.hand_damping * aat[(r, c)];
+                p_nz[id] += w * d.hand_damping * aat[(r, c)];
             }
         }
     }
-    add_node(f, 0, &(axis * inputs.thrust_force));
-    f[tdof(0)] += inputs.twist_torque;
 }
 
 /// The hand's reaction on the scope.

@@ -57,6 +57,9 @@ pub enum StepError {
     /// The state became non-finite (should not happen; reported rather than propagated).
     #[error("state became non-finite at t = {time} s")]
     NonFiniteState { time: f64 },
+    /// The rate problem (model exchange) is not defined for this model or state.
+    #[error("the model's rates are not defined at t = {time} s: {why}")]
+    NoRates { time: f64, why: String },
     /// Setting up the solver failed (inconsistent problem dimensions).
     #[error("solver setup failed: {0}")]
     Setup(String),

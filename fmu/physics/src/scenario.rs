@@ -537,6 +537,24 @@ pub struct DriveSpec {
     /// above, which must then be left out.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub expert: Option<crate::expert::ExpertSpec>,
+    /// Model exchange, motion mode: time constant τ [s] of the servo through which the handle
+    /// follows the insertion and roll targets, `ṡ = ṡ_program + (s_target − s)/τ` (the
+    /// program's own rate fed forward when the scenario program drives; an FMU input is a
+    /// position without a rate, so it is followed with the lag ṡ·τ). FMI 2.0 model exchange
+    /// hands no input derivatives to the model, so a prescribed position needs this. Not used
+    /// by co-simulation or `ves run`, whose every step reaches its target exactly. Default
+    /// [`crate::drive::SERVO_TIME_CONSTANT`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub servo_time_constant: Option<f64>,
+}
+
+impl DriveSpec {
+    /// [`Self::servo_time_constant`] or its default [s].
+    #[must_use]
+    pub fn servo_tau(&self) -> f64 {
+        self.servo_time_constant
+            .unwrap_or(crate::drive::SERVO_TIME_CONSTANT)
+    }
 }
 
 /// Drive mode of the root joint.
@@ -873,6 +891,7 @@ impl Scenario {
                 hand_damping: 0.0,
                 hand_roll_damping: 0.0,
                 expert: None,
+                servo_time_constant: None,
             },
             gravity: [0.0, 0.0, 0.0],
             solver: SolverSpec::default(),
@@ -969,6 +988,62 @@ impl Scenario {
             self.colon.centreline = a.centreline_spec(*curve);
         }
         self.validate()
+    }
+
+    /// Whether the model's rates ([`crate::Simulation::rates`], model exchange) are defined
+    /// for this scenario: the quasi-static model (the dynamic one's velocities are states of
+    /// their own) and every contact law with damping (the rate of an indentation is set by
+    /// the wall's viscosity: an undamped law has none). `Err` names the field.
+    pub fn rates_defined(&self) -> Result<(), ScenarioError> {
+        let bad = |field: &str, value: String, allowed: &str| ScenarioError::Invalid {
+            field: field.into(),
+            value,
+            allowed: allowed.into(),
+        };
+        if self.mode == ModelMode::Dynamic {
+            return Err(bad(
+                "mode",
+                "dynamic".into(),
+                "quasi_static (the dynamic model's velocities are states of their own)",
+            ));
+        }
+        let c = &self.contact;
+        let law = c.law.name();
+        match c.law {
+            NormalLaw::Hertz => {
+                return Err(bad(
+                    "contact.law",
+                    law.into(),
+                    "a wall law with damping (linear, kelvin_voigt, lankarani_nikravesh, \
+                     force_field): the rates of an undamped wall are not defined",
+                ))
+            }
+            NormalLaw::LankaraniNikravesh if c.restitution.unwrap_or(1.0) >= 1.0 => {
+                return Err(bad(
+                    "contact.restitution",
+                    format!("{}", c.restitution.unwrap_or(1.0)),
+                    "< 1 (restitution 1 leaves the wall undamped: its rates are not defined)",
+                ))
+            }
+            NormalLaw::Linear | NormalLaw::KelvinVoigt | NormalLaw::ForceField
+                if c.wall_damping <= 0.0 =>
+            {
+                return Err(bad(
+                    "contact.wall_damping",
+                    format!("{}", c.wall_damping),
+                    "> 0 (the rates of an undamped wall are not defined)",
+                ))
+            }
+            _ => {}
+        }
+        if self.colon.cap && c.cap_damping <= 0.0 {
+            return Err(bad(
+                "contact.cap_damping",
+                format!("{}", c.cap_damping),
+                "> 0 (the rates of an undamped cap are not defined)",
+            ));
+        }
+        Ok(())
     }
 
     /// Checks every value; the error names the field, the value and the allowed range.
@@ -1118,6 +1193,9 @@ impl Scenario {
         self.validate_drive_ranges()?;
         non_negative("drive.hand_damping", d.hand_damping)?;
         non_negative("drive.hand_roll_damping", d.hand_roll_damping)?;
+        if let Some(tau) = d.servo_time_constant {
+            positive("drive.servo_time_constant", tau)?;
+        }
         if !(d.initial_depth.is_finite() && d.initial_depth >= 0.0 && d.initial_depth <= sc.length)
         {
             return Err(ScenarioError::invalid(

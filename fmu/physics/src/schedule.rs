@@ -86,6 +86,52 @@ impl Schedule {
         }
     }
 
+    /// Rate of change d/dt at time `t` [unit/s]: the slope of the interval that starts at
+    /// `t` where the signal has a kink (a ramp's start and saturation, a table's points), so
+    /// that a signal integrated forward from `t` with this rate follows [`Self::eval`].
+    #[must_use]
+    pub fn rate(&self, t: f64) -> f64 {
+        match self {
+            Schedule::Constant { .. } => 0.0,
+            Schedule::Ramp {
+                start,
+                rate,
+                t0,
+                end,
+            } => {
+                if t < *t0 {
+                    return 0.0;
+                }
+                match end {
+                    Some(e)
+                        if (*rate >= 0.0 && start + rate * (t - t0) >= *e)
+                            || (*rate < 0.0 && start + rate * (t - t0) <= *e) =>
+                    {
+                        0.0
+                    }
+                    _ => *rate,
+                }
+            }
+            Schedule::Table { t: ts, value } => {
+                let last = ts.len() - 1;
+                if t < ts[0] || t >= ts[last] {
+                    return 0.0;
+                }
+                let k = ts.partition_point(|&x| x <= t) - 1;
+                (value[k + 1] - value[k]) / (ts[k + 1] - ts[k])
+            }
+            Schedule::Sine {
+                amplitude,
+                frequency,
+                phase,
+                ..
+            } => {
+                let w = 2.0 * std::f64::consts::PI * frequency;
+                amplitude * w * (w * t + phase).cos()
+            }
+        }
+    }
+
     /// Smallest and largest value over `0 ≤ t ≤ duration` (exact: the extremes of a ramp are
     /// at its ends, of a table at its points, of a sine at offset ± amplitude unless the
     /// duration is shorter than a half period, where the sampled bound is taken).
@@ -211,6 +257,49 @@ mod tests {
         assert_eq!(p.eval(0.5), 1.0);
         assert_eq!(p.eval(2.0), 1.0);
         assert_eq!(p.eval(5.0), 0.0);
+    }
+
+    /// The rate is the slope of `eval` just after `t` (forward difference over 1e-7 s, to
+    /// 1e-6 relative), kinks included: a ramp's start and saturation, a table's points.
+    #[test]
+    fn rate_is_the_forward_slope() {
+        let all = [
+            Schedule::Constant { value: 0.3 },
+            Schedule::Ramp {
+                start: 0.02,
+                rate: 0.03,
+                t0: 0.5,
+                end: Some(0.08),
+            },
+            Schedule::Ramp {
+                start: 0.0,
+                rate: -0.5,
+                t0: 0.0,
+                end: Some(-1.0),
+            },
+            Schedule::Table {
+                t: vec![0.0, 1.0, 3.0],
+                value: vec![0.0, 2.0, 0.0],
+            },
+            Schedule::Sine {
+                offset: 1.0,
+                amplitude: 0.2,
+                frequency: 0.7,
+                phase: 0.3,
+            },
+        ];
+        let eps = 1e-7;
+        for sch in &all {
+            for k in 0..=80 {
+                let t = -0.5 + 0.05 * f64::from(k);
+                let fd = (sch.eval(t + eps) - sch.eval(t)) / eps;
+                let r = sch.rate(t);
+                assert!(
+                    (fd - r).abs() <= 1e-6 * r.abs().max(1.0),
+                    "{sch:?} at t = {t}: rate {r}, forward slope {fd}"
+                );
+            }
+        }
     }
 
     #[test]

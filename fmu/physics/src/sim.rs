@@ -6,11 +6,12 @@ use serde::{Deserialize, Serialize};
 
 use crate::colon::Tube;
 use crate::colon_body::ColonBody;
+use crate::conic::assemble::Horizon;
 use crate::conic::layout::{tdof, xdof, ColonLayout, SlotKind, COLON_WINDOW};
 use crate::conic::{ConicProblem, ConicProgram, ConicSolver, Layout};
 use crate::contact::law::SlotMemory;
 use crate::contact::slots::{self, GeometryInputs, SlotGeom};
-use crate::drive;
+use crate::drive::{self, DriveRates};
 use crate::error::{ScenarioError, StepError};
 use crate::geometry::V3;
 use crate::metrics::Metrics;
@@ -138,6 +139,11 @@ impl State {
     }
 }
 
+/// Perturbation of the states in [`Simulation::rate_spectral_radius`] [m or rad]: small,
+/// because sticking contacts keep the rates linear over micrometres only (as
+/// [`crate::linearize::STATE_DELTA`]).
+pub const RATE_PROBE_DELTA: f64 = 1e-7;
+
 /// Working memory of the step (allocated once, never part of the state): chain geometry,
 /// slot geometry, the assembled program and the solver.
 #[derive(Debug)]
@@ -165,6 +171,8 @@ pub(crate) struct Workspace {
     pub step_backup: State,
     pub guard_backup: State,
     pub pending_sliding: Vec<bool>,
+    /// Rates of the handle's motion targets in the rate problem ([`Simulation::rates`]).
+    pub drive_rates: DriveRates,
     pub iters_this_step: u32,
     pub solve_time_this_step: f64,
     /// `slots` describe the current state (set by [`Simulation::update_slots`], cleared
@@ -328,6 +336,7 @@ impl Simulation {
             included: vec![true; n_slots],
             step_backup: State::default(),
             guard_backup: State::default(),
+            drive_rates: DriveRates::default(),
             pending_sliding: Vec::new(),
             iters_this_step: 0,
             solve_time_this_step: 0.0,
@@ -801,11 +810,11 @@ impl Simulation {
         self.state.time = t;
     }
 
-    /// State derivatives of the quasi-static velocity problem: the same conic program as a
-    /// step of size `h` (h sets the implicitness of the wall law and the servo time constant
-    /// of prescribed motion), solved at the current state without advancing it. Outputs
-    /// (forces, contacts) are updated; the friction stick/slip state is updated only by
-    /// [`Self::completed_integrator_step`].
+    /// The velocities of the step of size `h` from the current state (the step's conic
+    /// program, solved without advancing the state), in the layout of
+    /// [`Self::get_continuous_states`]; outputs (forces, contacts) are updated, the friction
+    /// stick/slip state only by [`Self::completed_integrator_step`]. What co-simulation
+    /// reports at its start time.
     pub fn derivatives(
         &mut self,
         h: f64,
@@ -817,7 +826,124 @@ impl Simulation {
         self.ws.iters_this_step = 0;
         self.ws.solve_time_this_step = 0.0;
         self.solve_velocity(h, inputs)?;
-        self.finish_step(h, inputs, false);
+        self.finish_step(Horizon::Step(h), inputs, false);
+        self.finish_evaluation(inputs, sliding, out);
+        Ok(())
+    }
+
+    /// The model's own rates at the current state (model exchange): the quasi-static
+    /// velocity problem in the limit of a vanishing step ([`Horizon::Rate`]: viscosities
+    /// against elastic forces and loads, the walls' Kelvin–Voigt law λ = K δ + D δ̇ on every
+    /// indented contact, the Coulomb cone), independent of any step size. In motion mode the
+    /// handle moves at [`drive::servo_rates`] towards `inputs` with the feed-forward `ff`
+    /// (the program's [`Self::program_rates_at`], or zero for a position input). Outputs
+    /// (forces, contacts) are those of the rates; the stick/slip state changes only by
+    /// [`Self::completed_integrator_step`]. Layout of [`Self::get_continuous_states`].
+    pub fn rates(
+        &mut self,
+        inputs: &DriveInputs,
+        ff: &DriveRates,
+        out: &mut [f64],
+    ) -> Result<(), StepError> {
+        inputs.check()?;
+        for (name, v) in [("insertion rate", ff.insertion), ("roll rate", ff.roll)] {
+            if !v.is_finite() {
+                return Err(StepError::NonFiniteInput { name, value: v });
+            }
+        }
+        let sliding = self.state.sliding.clone();
+        self.ws.iters_this_step = 0;
+        self.ws.solve_time_this_step = 0.0;
+        self.ws.drive_rates = drive::servo_rates(
+            self.scenario.drive.servo_tau(),
+            inputs,
+            self.insertion_depth(),
+            self.state.theta[0],
+            ff,
+        );
+        self.solve_rate_problem(inputs)?;
+        self.finish_step(Horizon::Rate, inputs, false);
+        self.finish_evaluation(inputs, sliding, out);
+        Ok(())
+    }
+
+    /// Spectral radius ρ of the Jacobian ∂rates/∂x at the current state, estimated by power
+    /// iteration on forward differences of [`Self::rates`] (states perturbed by
+    /// [`RATE_PROBE_DELTA`], friction and contact sets held; at most `max_iter` evaluations,
+    /// stopping when two estimates agree to 0.1 %). Explicit Euler on the rates is stable
+    /// for steps below 2/ρ (the rates' stiff modes are real: viscous relaxation). The state,
+    /// outputs and stick/slip proposal are left as they were.
+    pub fn rate_spectral_radius(
+        &mut self,
+        inputs: &DriveInputs,
+        ff: &DriveRates,
+        max_iter: usize,
+    ) -> Result<f64, StepError> {
+        let n = self.n_states();
+        let state = self.state.clone();
+        let outputs = self.outputs.clone();
+        let pending = self.ws.pending_sliding.clone();
+        let mut x0 = vec![0.0; n];
+        self.get_continuous_states(&mut x0);
+        let mut f0 = vec![0.0; n];
+        let mut f1 = vec![0.0; n];
+        let mut x = vec![0.0; n];
+        // Start vector: every state, alternating signs (excites the shortest modes).
+        let mut w: Vec<f64> = (0..n)
+            .map(|k| if k % 2 == 0 { 1.0 } else { -1.0 })
+            .collect();
+        let r = (|| {
+            self.rates(inputs, ff, &mut f0)?;
+            let (mut rho, mut prev) = (0.0f64, f64::NAN);
+            for _ in 0..max_iter {
+                let wn = w.iter().map(|v| v * v).sum::<f64>().sqrt();
+                if wn == 0.0 {
+                    break;
+                }
+                for k in 0..n {
+                    x[k] = x0[k] + RATE_PROBE_DELTA * w[k] / wn;
+                }
+                self.set_continuous_states(&x)?;
+                self.state.sliding.clone_from(&state.sliding);
+                self.rates(inputs, ff, &mut f1)?;
+                for k in 0..n {
+                    w[k] = (f1[k] - f0[k]) / RATE_PROBE_DELTA;
+                }
+                let est = w.iter().map(|v| v * v).sum::<f64>().sqrt();
+                rho = rho.max(est);
+                if (est - prev).abs() <= 1e-3 * est {
+                    break;
+                }
+                prev = est;
+            }
+            Ok(rho)
+        })();
+        self.state = state;
+        self.outputs = outputs;
+        self.ws.pending_sliding = pending;
+        self.ws.slots_fresh = false;
+        let d = self.state.drive;
+        self.update_chain(&d);
+        self.update_slots();
+        r
+    }
+
+    /// Rates of the scenario's motion program at `t` (zero in force mode).
+    #[must_use]
+    pub fn program_rates_at(&self, t: f64) -> DriveRates {
+        let d = &self.scenario.drive;
+        match d.mode {
+            DriveMode::Motion => DriveRates {
+                insertion: d.insertion.rate(t),
+                roll: d.roll.rate(t),
+            },
+            DriveMode::Force => DriveRates::default(),
+        }
+    }
+
+    /// After an evaluation without integration: the stick/slip proposal kept for
+    /// [`Self::completed_integrator_step`], the velocities to `out`.
+    fn finish_evaluation(&mut self, inputs: &DriveInputs, sliding: Vec<bool>, out: &mut [f64]) {
         self.ws.pending_sliding.clone_from(&self.state.sliding);
         self.state.sliding = sliding;
         // The re-posed normals of this evaluation do not describe the state.
@@ -837,7 +963,6 @@ impl Simulation {
             out[base + 3 * i..base + 3 * i + 3].copy_from_slice(&self.state.v[k..k + 3]);
         }
         self.state.drive = *inputs;
-        Ok(())
     }
 
     /// Accepts the friction state of the last [`Self::derivatives`] evaluation, and adds its

@@ -10,7 +10,7 @@
 //!            although it gained energy is counted too (`SolverStats::energy_gain_steps`).
 //! ```
 
-use crate::conic::assemble::{self, AssemblyInputs, HandleTargets};
+use crate::conic::assemble::{self, AssemblyInputs, HandleTargets, Horizon};
 use crate::conic::layout::{tdof, xdof, SlotKind};
 use crate::conic::SolveFailure;
 use crate::contact::slots;
@@ -29,6 +29,10 @@ const MAX_NORMAL_REFINEMENTS: usize = 3;
 const ENERGY_MODEL_TOLERANCE: f64 = 0.25;
 /// ... and beyond this fraction of the stored energy.
 const ENERGY_MODEL_FLOOR: f64 = 1e-3;
+/// Most Acary–Cadoux passes of the rate problem (it iterates them to a fixed point).
+const RATE_AC_PASSES: usize = 8;
+/// Relative change of the Acary–Cadoux shifts at which the rate problem's passes stop.
+const RATE_AC_TOLERANCE: f64 = 1e-4;
 /// Step halvings (solver failure or energy guard) before giving up / accepting.
 const MAX_HALVINGS: u32 = 3;
 
@@ -139,7 +143,7 @@ impl Simulation {
             self.ws.guard_backup = before;
             return Err(e);
         }
-        self.finish_step(h, inputs, true);
+        self.finish_step(Horizon::Step(h), inputs, true);
         // The end-of-step geometry: the guard's energy, the outputs' energies, and the start
         // of the next step.
         self.ws.slots_fresh = false;
@@ -233,22 +237,49 @@ impl Simulation {
     /// Solves the conic program of a step of size `h` at the current state, leaving the
     /// velocities in `state.v` (no integration).
     pub(crate) fn solve_velocity(&mut self, h: f64, inputs: &DriveInputs) -> Result<(), StepError> {
-        let passes = self.scenario.solver.fixed_point_passes;
+        self.solve_program(Horizon::Step(h), inputs)
+    }
+
+    /// Solves the rate problem at the current state ([`Horizon::Rate`]; the handle's motion
+    /// targets' rates in `ws.drive_rates`), leaving the rates in `state.v`.
+    pub(crate) fn solve_rate_problem(&mut self, inputs: &DriveInputs) -> Result<(), StepError> {
+        self.solve_program(Horizon::Rate, inputs)
+    }
+
+    fn solve_program(&mut self, horizon: Horizon, inputs: &DriveInputs) -> Result<(), StepError> {
+        let passes = match horizon {
+            Horizon::Step(_) => self.scenario.solver.fixed_point_passes,
+            Horizon::Rate => RATE_AC_PASSES,
+        };
         self.ws.step_start_v.copy_from_slice(&self.state.v);
         self.update_chain(inputs);
         self.update_slots();
-        self.assemble_forces(h, inputs);
-        self.ws.vhat_shift.iter_mut().for_each(|v| *v = 0.0);
-        self.select_slots(h);
+        match horizon {
+            Horizon::Step(h) => {
+                self.assemble_forces(h, inputs);
+                self.ws.vhat_shift.iter_mut().for_each(|v| *v = 0.0);
+                self.select_slots(h);
+            }
+            Horizon::Rate => {
+                self.assemble_rate_forces(inputs)?;
+                self.ws.vhat_shift.iter_mut().for_each(|v| *v = 0.0);
+                self.select_slots(0.0);
+                for sl in 0..self.layout.n_slots {
+                    let g = &self.ws.slots[sl];
+                    self.ws.included[sl] &= g.law.rate_compliance(g.gap).is_finite();
+                }
+            }
+        }
         let mut refinements = 0;
         let mut pass = 0;
         while pass <= passes {
-            self.assemble_program(h, inputs);
+            self.assemble_program(horizon, inputs);
             self.solve()?;
             // Contact normals are linearized at the start of the step. A point near the
             // centreline has an ill-defined normal; if the step carries it through the wall
             // in another direction, re-pose the contact along the end-of-step direction.
-            if refinements < MAX_NORMAL_REFINEMENTS {
+            // (The rates describe the current state: nothing to re-pose.)
+            if let (Horizon::Step(h), true) = (horizon, refinements < MAX_NORMAL_REFINEMENTS) {
                 let changed = slots::refine_normals(
                     &self.tube,
                     &self.model,
@@ -268,16 +299,39 @@ impl Simulation {
             // Acary–Cadoux: lower v̂_n by μ‖u_t‖ and re-solve while passes remain. Every
             // slot: the relaxed cone asks u_n − v̂_n ≥ μ‖u_t‖ even of a point that only
             // approaches the wall, which the shift turns into the law's u_n ≥ v̂_n.
-            if pass < passes {
-                for sl in 0..self.layout.n_slots {
-                    let mu = self.ws.slots[sl].law.mu;
-                    let (_, ut1, ut2) = self.slot_velocity(sl);
-                    self.ws.vhat_shift[sl] = mu * (ut1 * ut1 + ut2 * ut2).sqrt();
+            if horizon == Horizon::Rate {
+                // The rates take the exact law: passes until the shift is a fixed point. (The
+                // relaxed cone would let a sliding point leave the wall at μ‖u_t‖ with no
+                // indentation left, so the rates would chatter across φ = 0.)
+                if pass == RATE_AC_PASSES || !self.update_vhat_shift(true) {
+                    break;
                 }
+            } else if pass < passes {
+                self.update_vhat_shift(false);
             }
             pass += 1;
         }
         Ok(())
+    }
+
+    /// Acary–Cadoux: sets each slot's shift to μ‖u_t‖ of the current solution (only the
+    /// slots in the program if `included_only`); whether any shift changed by more than
+    /// [`RATE_AC_TOLERANCE`] (relative to the largest shift, at least 1e-12 m/s).
+    fn update_vhat_shift(&mut self, included_only: bool) -> bool {
+        let mut change = 0.0f64;
+        let mut largest = 0.0f64;
+        for sl in 0..self.layout.n_slots {
+            if included_only && !self.ws.included[sl] {
+                continue;
+            }
+            let mu = self.ws.slots[sl].law.mu;
+            let (_, ut1, ut2) = self.slot_velocity(sl);
+            let shift = mu * (ut1 * ut1 + ut2 * ut2).sqrt();
+            change = change.max((shift - self.ws.vhat_shift[sl]).abs());
+            largest = largest.max(shift);
+            self.ws.vhat_shift[sl] = shift;
+        }
+        change > (RATE_AC_TOLERANCE * largest).max(1e-12)
     }
 
     /// f and H of the step: the chain's elastic and viscous terms, body loads, the root.
@@ -331,10 +385,54 @@ impl Simulation {
         slots::add_blend_forces(&self.layout, &ws.slots, &mut ws.f);
     }
 
+    /// f and D (+ the hand's admittance) of the rate problem, D in `ws.h_nz`: the terms of
+    /// [`Self::assemble_forces`] at h = 0. Undefined (an error naming why) in the dynamic
+    /// model (inertia makes velocities states) and where an indented contact has no damping.
+    fn assemble_rate_forces(&mut self, inputs: &DriveInputs) -> Result<(), StepError> {
+        if self.scenario.mode == ModelMode::Dynamic {
+            return Err(StepError::NoRates {
+                time: self.state.time,
+                why: "the dynamic model's velocities are states of their own".into(),
+            });
+        }
+        for (sl, g) in self.ws.slots.iter().enumerate() {
+            let rc = g.law.rate_compliance(g.gap);
+            if g.live && g.gap <= 0.0 && !(rc.is_finite() && rc > 0.0) {
+                return Err(StepError::NoRates {
+                    time: self.state.time,
+                    why: format!(
+                        "contact slot {sl} is indented {:.3e} m into a wall law without damping",
+                        -g.gap
+                    ),
+                });
+            }
+        }
+        // h = 0: the elastic forces, loads and D; H = h D + h² K + M vanishes (M = 0).
+        self.assemble_forces(0.0, inputs);
+        let ws = &mut self.ws;
+        ws.h_nz.copy_from_slice(&ws.d_nz);
+        // The hand's admittance (force mode; its loads are in f already).
+        drive::add_hand_admittance(
+            &self.scenario,
+            &self.layout,
+            &self.tube.axis,
+            1.0,
+            &mut ws.h_nz,
+        );
+        Ok(())
+    }
+
     /// The conic program of the step from f, H, the slots and the drive targets.
-    fn assemble_program(&mut self, h: f64, inputs: &DriveInputs) {
+    fn assemble_program(&mut self, horizon: Horizon, inputs: &DriveInputs) {
         let depth_now = self.insertion_depth();
         let dynamic = self.scenario.mode == ModelMode::Dynamic;
+        let (depth_change, roll_change) = match horizon {
+            Horizon::Step(_) => (
+                inputs.insertion_depth - depth_now,
+                inputs.roll_angle - self.state.theta[0],
+            ),
+            Horizon::Rate => (self.ws.drive_rates.insertion, self.ws.drive_rates.roll),
+        };
         let ws = &mut self.ws;
         let inp = AssemblyInputs {
             layout: &self.layout,
@@ -342,11 +440,11 @@ impl Simulation {
             f: &ws.f,
             inertia: dynamic.then_some((&self.model, &ws.step_start_v[..])),
             sigma_reg: self.scenario.solver.sigma,
-            h,
+            horizon,
             targets: HandleTargets {
                 axis: self.tube.axis,
-                depth_change: inputs.insertion_depth - depth_now,
-                roll_change: inputs.roll_angle - self.state.theta[0],
+                depth_change,
+                roll_change,
             },
             vhat_shift: &ws.vhat_shift,
         };
@@ -463,7 +561,9 @@ impl Simulation {
 
     /// Read-back of the solve: per-slot forces and friction state, Jᵀγ, the hand's reaction,
     /// powers; integrates x ← x + h v when `integrate`.
-    pub(crate) fn finish_step(&mut self, h: f64, inputs: &DriveInputs, integrate: bool) {
+    pub(crate) fn finish_step(&mut self, horizon: Horizon, inputs: &DriveInputs, integrate: bool) {
+        // Impulse per force (h, or 1 for the rates); the state moves over h_move (0 for them).
+        let (h, h_move) = (horizon.per(), horizon.h());
         let n = self.model.n_seg;
         let n_v = self.layout.n_v;
         // Generalized contact impulse Jᵀγ and per-slot outputs.
@@ -528,7 +628,7 @@ impl Simulation {
                 on_cone && slip_speed > stick_speed
             };
             friction_power += -(gt1 * ut1 + gt2 * ut2) / h;
-            let gap_end = g.gap + h * un;
+            let gap_end = g.gap + h_move * un;
             if integrate {
                 let speed = (ut1 * ut1 + ut2 * ut2).sqrt();
                 self.state.contact_memory[sl].update(gap_end, un, active, gn / h, speed);
@@ -537,7 +637,7 @@ impl Simulation {
                 wall_damp_power += g.law.damping_rate(g.gap) * un * un;
                 if g.gap < 0.0 && gap_end < 0.0 {
                     // The implicit spring's numerical dissipation ½ h K u_n² (per unit time).
-                    wall_spring_numeric += 0.5 * h * g.law.spring_rate(g.gap) * un * un;
+                    wall_spring_numeric += 0.5 * h_move * g.law.spring_rate(g.gap) * un * un;
                 }
             }
             let at = match st.kind {

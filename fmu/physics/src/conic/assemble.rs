@@ -15,6 +15,13 @@
 //!  scaling: v = Σ_v ṽ with Σ_v = diag(H)^{−½};  γ_i = R_n^{−½} γ̃_i, each slot's rows scaled
 //!  by the same factor (a uniform scaling keeps the cone).
 //! ```
+//!
+//! **The rate problem** ([`Horizon::Rate`], model exchange) is the limit h → 0 of the step's
+//! program divided by h (quasi-static model): H/h → D (the viscosities, the hand's
+//! admittance), q/h → −f, the impulses γ → the forces λ = γ/h, h·R_n → 1/d of the law (its
+//! damping), h·R_t → the creep or the regularization on diag(D), v̂_n → −φ/τ, the targets'
+//! changes over the step → their rates. As in the step, a slot at a small positive gap
+//! carries the law's force K δ + D δ̇ (δ = −φ < 0) when it approaches faster than φ/τ.
 
 use crate::conic::layout::{tdof, xdof, Layout};
 use crate::conic::solve::ConicProgram;
@@ -33,10 +40,40 @@ pub struct HandleTargets {
     pub roll_change: f64,
 }
 
+/// What the program describes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Horizon {
+    /// One implicit step of h [s]: velocities over the step, impulses.
+    Step(f64),
+    /// The rates at the current state (the step's limit h → 0): velocities, forces.
+    Rate,
+}
+
+impl Horizon {
+    /// The step h [s]; 0 for the rates (what the laws' step models take in the limit).
+    #[must_use]
+    pub fn h(self) -> f64 {
+        match self {
+            Horizon::Step(h) => h,
+            Horizon::Rate => 0.0,
+        }
+    }
+
+    /// Impulse per force, and change per rate: h, or 1 for the rates.
+    #[must_use]
+    pub fn per(self) -> f64 {
+        match self {
+            Horizon::Step(h) => h,
+            Horizon::Rate => 1.0,
+        }
+    }
+}
+
 /// Everything the assembly reads.
 pub struct AssemblyInputs<'a> {
     pub layout: &'a Layout,
-    /// H = M + hD + h²K in physical units, on `layout.p_pat` (velocity block).
+    /// H = M + hD + h²K in physical units, on `layout.p_pat` (velocity block); D (+ the
+    /// hand's admittance) for the rates.
     pub h_nz: &'a [f64],
     /// Generalized forces f at the start of the step.
     pub f: &'a [f64],
@@ -44,8 +81,8 @@ pub struct AssemblyInputs<'a> {
     pub inertia: Option<(&'a ScopeModel, &'a [f64])>,
     /// Tangential regularization factor σ_reg.
     pub sigma_reg: f64,
-    /// Step [s].
-    pub h: f64,
+    /// One step of h, or the rates.
+    pub horizon: Horizon,
     pub targets: HandleTargets,
     /// Acary–Cadoux shift of each slot's target normal velocity (subtracted from v̂_n).
     pub vhat_shift: &'a [f64],
@@ -56,7 +93,7 @@ pub fn assemble(inp: &AssemblyInputs<'_>, slots: &mut [SlotGeom], prog: &mut Con
     let lay = inp.layout;
     let n_v = lay.n_v;
     let n_eq = lay.n_eq;
-    let h = inp.h;
+    let h = inp.horizon.per();
     // q = -(M v⁻ + h f) in physical units.
     for k in 0..n_v {
         prog.q[k] = -h * inp.f[k];
@@ -83,7 +120,20 @@ pub fn assemble(inp: &AssemblyInputs<'_>, slots: &mut [SlotGeom], prog: &mut Con
     for sl in 0..lay.n_slots {
         let g = slots[sl];
         let st = &lay.slots[sl];
-        let rn_phys = g.law.normal_compliance(g.gap, h);
+        // A law without damping at this (positive) gap has no force there and no rate
+        // compliance: such a slot stays out of the rate problem (never included, never
+        // violated); its placeholder rows are unused.
+        let (rn_phys, undefined) = match inp.horizon {
+            Horizon::Step(h) => (g.law.normal_compliance(g.gap, h), false),
+            Horizon::Rate => {
+                let c = g.law.rate_compliance(g.gap);
+                if c.is_finite() {
+                    (c, false)
+                } else {
+                    (1.0, true)
+                }
+            }
+        };
         // Delassus-diagonal estimate w = J diag(H)^-1 Jᵀ for the normal and tangent rows.
         let sigma = &prog.sigma;
         let inv_h = |k: usize| sigma[k] * sigma[k];
@@ -122,7 +172,10 @@ pub fn assemble(inp: &AssemblyInputs<'_>, slots: &mut [SlotGeom], prog: &mut Con
         }
         // Floor R_n near the rigid limit relative to the Delassus estimate.
         let rn = rn_phys.max(1e-8 * w_n);
-        let rt = g.law.tangential_compliance(h, sigma_reg * w_t);
+        let rt = match inp.horizon {
+            Horizon::Step(h) => g.law.tangential_compliance(h, sigma_reg * w_t),
+            Horizon::Rate => g.law.tangential_rate_compliance(sigma_reg * w_t),
+        };
         slots[sl].rt = rt;
         let sg = 1.0 / rn.sqrt();
         let gbase = n_v + 3 * sl;
@@ -174,16 +227,19 @@ pub fn assemble(inp: &AssemblyInputs<'_>, slots: &mut [SlotGeom], prog: &mut Con
                 prog.a_nz[st.t_idx[r][k]] = -e * mu * g.roll[r][k] * prog.sigma[st.rolls[k]];
             }
         }
-        let vhat_n = if g.live {
+        let h_law = inp.horizon.h();
+        let vhat_n = if undefined {
+            f64::NEG_INFINITY
+        } else if g.live {
             // Acary–Cadoux: the cone holds u_n + R_n γ_n − v̂_n ≥ μ‖u_t‖, so a sliding contact
             // rides high by μ‖u_t‖ unless v̂_n is lowered by it.
-            g.law.target_normal_velocity(g.gap, h) - inp.vhat_shift[sl]
+            g.law.target_normal_velocity(g.gap, h_law) - inp.vhat_shift[sl]
         } else {
-            g.law.target_normal_velocity(FAR_GAP, h)
+            g.law.target_normal_velocity(FAR_GAP, h_law)
         };
         slots[sl].vhat_n = vhat_n;
         let r0 = n_eq + 3 * sl;
-        prog.b[r0] = -e * vhat_n;
+        prog.b[r0] = if undefined { 0.0 } else { -e * vhat_n };
         prog.b[r0 + 1] = 0.0;
         prog.b[r0 + 2] = 0.0;
     }

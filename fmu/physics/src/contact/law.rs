@@ -478,6 +478,32 @@ impl SlotLaw {
         }
     }
 
+    /// Normal compliance of the force in the rate problem at gap φ, the limit h → 0 of
+    /// h·[`Self::normal_compliance`]: 1/D of the linear law, 1/d of a nonlinear one's
+    /// tangent model (infinite for a law without damping, whose rate problem is undefined:
+    /// checked by [`crate::Simulation::rates`]).
+    #[inline]
+    #[must_use]
+    pub fn rate_compliance(&self, gap: f64) -> f64 {
+        match &self.nonlinear {
+            None => 1.0 / self.d,
+            Some(nl) => 1.0 / self.step_model(nl, gap).2,
+        }
+    }
+
+    /// Tangential compliance of the force in the rate problem, the limit h → 0 of
+    /// h·[`Self::tangential_compliance`]: the stick–slip creep, at least `regularization`
+    /// (σ_reg times the Delassus estimate on diag(D)).
+    #[inline]
+    #[must_use]
+    pub fn tangential_rate_compliance(&self, regularization: f64) -> f64 {
+        if self.creep > 0.0 {
+            self.creep.max(regularization)
+        } else {
+            regularization
+        }
+    }
+
     /// Tangential compliance R_t of the slot's impulse, given the step's regularization
     /// `regularization` (σ_reg times the Delassus estimate): that regularization for Coulomb
     /// friction, the stick–slip creep v_th / (μ_s h F_ref) but at least it otherwise.
