@@ -2,29 +2,36 @@
 """Linear model of a VesEndoscope FMU at an operating point, from Python through the FMU.
 
 A small helper over fmpy's model-exchange interface and its directional derivatives
-(``fmi2GetDirectionalDerivative``), giving the same model as ``ves linearize``:
+(``fmi2GetDirectionalDerivative``), giving the continuous-time model of the FMU's rates and
+its exact (zero-order-hold) sampling at the internal step:
 
     import ves_linear
     model = ves_linear.linearize("VesEndoscope-motion_insertion.fmu", at=5.0,
                                  inputs=["insertion_depth", "roll_angle"],
                                  outputs=["handle_force", "tip_position[1]"],
                                  drive=lambda t: {"insertion_depth": min(0.02 + 0.03 * t, 0.35)})
+    model["Ac"], model["Bc"], model["Cc"], model["Dc"]   # continuous: dx/dt = Ac x + Bc u
     model["A"], model["B"], model["C"], model["D"], model["dt"]   # discrete, dt = internal_step
-    model["Ac"], model["Bc"]                                       # the ME Jacobians
 
 How (all in the FMU, nothing re-implemented here):
 
-1. Run to the operating point in model exchange with explicit Euler at the FMU's
-   ``internal_step`` h, setting the inputs ``drive(t_{k+1})`` before each derivative
-   evaluation. The ME derivative is the velocity of one backward-Euler step of h from the
-   current state, so x + h dx/dt is exactly that step: this run is ``ves run`` (and the
-   co-simulation FMU) at step h, up to rounding.
-2. At the state reached, with those inputs held: A_c = d(dx/dt)/dx, B_c = d(dx/dt)/du,
-   C = dy/dx, D = dy/du, one directional derivative per state and per input (seeds e_j).
-3. The discrete model of a step of h: A = I + h A_c, B = h B_c (exact for this derivative).
-   y_k are the outputs of the step from x_k (what co-simulation reports at t_{k+1}): the
-   forces of the ME evaluation at x_k as they are; an output the model description declares
-   dependent on states only (the pose) is taken at x_{k+1}: C A, C B.
+1. Run to the operating point in model exchange with CVode (fmpy's SUNDIALS binding, rtol
+   1e-6: the FMU's rates are stiff, see the README's model-exchange section), the inputs
+   ``drive(t_{k+1})`` set at the start of each internal step h and held over it (the target
+   a co-simulation step reaches at its end), the friction state accepted at its end.
+2. At the state reached, with those inputs held: Ac = d(dx/dt)/dx, Bc = d(dx/dt)/du,
+   Cc = dy/dx, Dc = dy/du, one directional derivative per state and per input (seeds e_j).
+3. The discrete model at the internal step h is the zero-order-hold sampling of that model
+   (exact for the linearized rates with the inputs held over each step; scipy's ``expm`` of
+   the augmented matrix): A = e^(h Ac), B = (integral over [0, h] of e^(s Ac) ds) Bc,
+   C = Cc, D = Dc (y_k = the outputs at t_k).
+
+This is the model of the model-exchange FMU. ``ves linearize`` linearizes the co-simulation
+step (backward Euler at h) instead: in motion mode a step of it reaches the input target
+exactly, while the model-exchange handle follows the inputs through the servo of
+``[drive] servo_time_constant`` (1 ms), and the step's implicit Euler damps the modes faster
+than 1/h (the scope's axial relaxation, ~1e4 1/s) that the sampled rates keep. The two agree
+on the slow dynamics (the tip's motion), not on the first step after an input change.
 
 Use a scenario-exact FMU (``ves fmu build --scenario FILE``): its states are exactly the
 scenario's (the generic FMU pads to 128 nodes). Model exchange refuses a deformable colon; use
@@ -37,8 +44,13 @@ import argparse
 from ctypes import c_double
 
 import numpy as np
+import scipy.linalg
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Model
+from fmpy.sundials import CVodeSolver
+
+# Relative tolerance of the run to the operating point.
+RTOL = 1e-6
 
 
 def linearize(fmu_path, at, inputs, outputs, drive=None, start_values=None):
@@ -97,20 +109,33 @@ def linearize(fmu_path, at, inputs, outputs, drive=None, start_values=None):
         fmu.enterContinuousTimeMode()
         x = (c_double * n)()
         dx = (c_double * n)()
-        fmu.getContinuousStates(x, n)
+
+        class Held:
+            """fmpy's CVode applies inputs only in its root function: they are set here."""
+
+            def apply(self, _t):
+                pass
+
+        solver = CVodeSolver(nx=n, nz=md.numberOfEventIndicators, get_x=fmu.getContinuousStates,
+                             set_x=fmu.setContinuousStates, get_dx=fmu.getDerivatives,
+                             get_z=fmu.getEventIndicators,
+                             get_nominals=fmu.getNominalsOfContinuousStates,
+                             set_time=fmu.setTime, input=Held(), startTime=0.0, maxStep=h,
+                             relativeTolerance=RTOL, maxNumSteps=100000)
         steps = int(round(at / h))
+        time = 0.0
         for k in range(steps):
             set_inputs((k + 1) * h)
-            fmu.getDerivatives(dx, n)
-            for i in range(n):
-                x[i] += h * dx[i]
-            fmu.setTime((k + 1) * h)
-            fmu.setContinuousStates(x, n)
+            _, _, time = solver.step(time, (k + 1) * h)
+            fmu.setTime(time)
             step_event, _ = fmu.completedIntegratorStep()
             if step_event:
                 fmu.enterEventMode()
                 event_iteration()
                 fmu.enterContinuousTimeMode()
+                solver.reset(time)
+        del solver
+        fmu.getContinuousStates(x, n)
         u_vrs = [var[name].valueReference for name in inputs]
         y_vrs = [var[name].valueReference for name in outputs]
         unknowns = derivs + y_vrs
@@ -127,25 +152,18 @@ def linearize(fmu_path, at, inputs, outputs, drive=None, start_values=None):
         fmu.terminate()
         fmu.freeInstance()
     ac, bc = jac[:n, :n], jac[:n, n:]
-    a, b = np.eye(n) + h * ac, h * bc
-    c, d = jac[n:, :n].copy(), jac[n:, n:].copy()
-    # An output the model description declares dependent on states only (the pose:
-    # tip_position, insertion_depth_actual, ...) is, in model exchange, its value at the
-    # current state x_k; after the step (what co-simulation and `ves linearize` report) it is
-    # its value at x_{k+1} = x_k + h dx/dt: C ← C A, D ← C B, y0 ← y0 + C h dx/dt (exact for
-    # the pose, which is linear in the node positions).
-    input_names = {v.name for v in md.modelVariables if v.causality == "input"}
-    deps = {o.variable.name: o.dependencies for o in md.outputs}
-    for i, name in enumerate(outputs):
-        dep = deps.get(name)
-        if dep is not None and not any(v.name in input_names for v in dep):
-            row = c[i].copy()
-            c[i], d[i] = row @ a, row @ b
-            y0[i] += row @ (h * rate)
+    cc, dc = jac[n:, :n].copy(), jac[n:, n:].copy()
+    # Zero-order hold: the exact sampled model of the linearized rates (inputs held over h).
+    m = len(inputs)
+    aug = np.zeros((n + m, n + m))
+    aug[:n, :n], aug[:n, n:] = h * ac, h * bc
+    e = scipy.linalg.expm(aug)
+    a, b = e[:n, :n], e[:n, n:]
+    c, d = cc, dc
     return {
         "kind": "discrete", "dt": h, "time": steps * h,
         "A": a, "B": b, "C": c, "D": d,
-        "Ac": ac, "Bc": bc, "u0": u0, "y0": y0, "x0": x0,
+        "Ac": ac, "Bc": bc, "Cc": cc, "Dc": dc, "u0": u0, "y0": y0, "x0": x0,
         "inputs": list(inputs), "outputs": list(outputs),
         "states": [s.name for s in states],
     }

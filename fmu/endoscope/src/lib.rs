@@ -76,13 +76,13 @@
 //! the step with `fmi2Discard`, the state at the last successful internal step and
 //! `fmi2GetRealStatus(fmi2LastSuccessfulTime)` reporting its time. Outputs at a communication
 //! point are those of the last internal step; at the start time (no step yet) the force
-//! outputs are those of the velocity problem at the initial state, as in ME (`ves run` writes
-//! zero forces in its first row).
+//! outputs are those of the velocity problem of a first internal step from the initial state
+//! (`ves run` writes zero forces in its first row; ME reports the rates there).
 //!
 //! ## Model Exchange
-//! States are the node positions and segment rolls; derivatives are the velocities of the
-//! quasi-static velocity problem (the same conic program as a step of size `internal_step`,
-//! solved without integrating: [`ves_physics::Simulation::derivatives`]). Evaluations are
+//! States are the node positions and segment rolls; derivatives are the model's own rates
+//! (the quasi-static velocity problem in the limit of a vanishing step, solved at the state:
+//! [`ves_physics::Simulation::rates`]). Evaluations are
 //! cached: setting states that differ only in padding, or re-reading, costs nothing.
 //! `fmi2CompletedIntegratorStep` accepts the friction stick/slip state of the accepted
 //! point. Nominals (declared in the table, returned by `fmi2GetNominalsOfContinuousStates`):
@@ -90,27 +90,34 @@
 //! is a step event (see Variables). Only quasi-static scenarios are accepted in ME (the
 //! dynamic model has velocity states).
 //!
-//! **Which integrators and steps work.** The derivative has the numerical time constant
-//! `internal_step` = h (it is the velocity of one backward-Euler step of size h; the
-//! derivative's Jacobian has spectral radius below 1/h, see [`me_guard`]):
+//! **Which integrators and steps work.** The derivatives are the model's own rates at the
+//! current state ([`ves_physics::Simulation::rates`]: the quasi-static velocity problem in
+//! the limit of a vanishing step; `internal_step` plays no part). In motion mode the handle
+//! follows the `insertion_depth`/`roll_angle` targets as a servo of time constant
+//! `[drive] servo_time_constant` (default 1 ms), with the scenario program's own rate fed
+//! forward when `use_scenario_program` is set. The rates are stiff: the spectral radius ρ of
+//! their Jacobian is the scope's axial relaxation rate EA/c_EA (~1e4 1/s in the shipped
+//! scenarios), see [`me_guard`]:
 //! * implicit / stiff integrators (CVode BDF, as fmpy uses it): any step their error control
-//!   chooses; at rtol 1e-6 and h = 1 ms the handle force equals co-simulation's within 1 %
-//!   of its peak (tests/python/test_me_integrators.py);
-//! * fixed-step explicit Euler: steps **below 2h** (10 ms with the shipped 5 ms); at h the
-//!   run equals co-simulation until co-simulation's energy guard retries a step (model
-//!   exchange has no retries: `motion_insertion.toml` retries 16 steps at 3.6–3.7 s, after
-//!   which the two differ by ~1e-5 in the outputs); a step ≥ 2h is refused at its first
-//!   `fmi2CompletedIntegratorStep` with `fmi2Discard` and a message naming the largest stable
-//!   step ([`me_guard::StepGuard`]), before any diverged state is returned;
-//! * other explicit methods: steps below about 2h (Heun) to 2.8h (RK4); they are not
+//!   chooses; at rtol 1e-6 the handle force equals co-simulation at internal_step 0.1 ms
+//!   within 0.3 % of its peak (tests/python/test_me_integrators.py); the default
+//!   experiment's tolerance is 1e-6 for that reason (see [`vars::DEFAULT_TOLERANCE`]);
+//! * fixed-step explicit Euler: steps below 2/ρ (2e-4 s on `motion_insertion.toml`); a
+//!   larger step is refused at its first `fmi2CompletedIntegratorStep` with `fmi2Discard`
+//!   and a message naming the largest stable step ([`me_guard::StepGuard`], ρ by power
+//!   iteration at the state), before any diverged state is used;
+//! * other explicit methods: steps below about 2/ρ (Heun) to 2.8/ρ (RK4); they are not
 //!   identified, but a state outside the physically possible set (non-finite, depth beyond
 //!   the scope, a node more than 5 cm (or 4 lumen radii) beyond the wall, a segment stretched
 //!   threefold) is refused by `fmi2SetContinuousStates` with `fmi2Discard` naming the cause and
 //!   the largest stable step ([`me_guard::check_state`]), and a state the contact problem
 //!   cannot be solved for is `fmi2Discard` from the evaluation, never OK with garbage.
 //!
-//! The `DefaultExperiment` step size is the internal step (5 ms), usable by fixed-step
-//! importers.
+//! Scenarios whose rates are undefined are refused at the first evaluation with a message
+//! naming the field ([`ves_physics::Scenario::rates_defined`]: the dynamic model, a wall or
+//! cap law without damping). The `DefaultExperiment` step size is the internal step (5 ms):
+//! co-simulation's communication step and model exchange's output interval (FMI 2.0 has one
+//! default experiment; a fixed-step explicit ME importer needs the step above instead).
 //!
 //! ## FMU state
 //! `fmi2GetFMUstate`/`SetFMUstate` snapshot [`model::Snapshot`]: parameters, loaded scenario,
@@ -131,7 +138,7 @@
 //!   ([`ves_physics::Simulation::probe`], side-effect free) — the local haptic stiffness
 //!   ∂handle_force/∂insertion_depth, ∂handle_torque/∂roll_angle and cross terms, equal to a
 //!   finite difference of `fmi2DoStep(t, internal_step)` at perturbed inputs;
-//! * ME: `y` = outputs/derivatives of the velocity problem at the current state.
+//! * ME: `y` = outputs/derivatives of the rates at the current state.
 //!
 //! Zero exactly where the declared `dependencies` say so (the layer reads them from the
 //! table): outputs of the velocity problem (forces, torques, wrench, contact forces, powers)

@@ -3,26 +3,27 @@
 //! stable is stopped, each with `fmi2Discard` and a message naming the cause and the largest
 //! stable step. Nothing here changes the physics; it reads the simulation's own data.
 //!
-//! **Largest stable explicit step.** The ME derivative is the velocity of one backward-Euler
-//! step of size `h = internal_step` taken from the current state (the quasi-static velocity
-//! problem). For the dissipative scope/wall system `C v = −K x` linearised about a state,
-//! that velocity is `f(x) = −(I + hA)⁻¹ A x` with `A = C⁻¹K`, whose eigenvalues are
-//! `−λ/(1 + hλ)` for the eigenvalues `λ ≥ 0` of `A`: all below `1/h` in magnitude, and
-//! approaching `1/h` for the stiff modes (the axial stiffness, wall contacts, and the prescribed
-//! root motion, which is enforced within one step: `λ = ∞`). Explicit Euler with step `Δ` is
-//! stable iff `Δ·λ/(1 + hλ) < 2` for every mode, i.e. for **`Δ < 2h`** whatever the
-//! stiffness. [`largest_stable_step`] is that bound, from the model's own time constant `h`
-//! (a power iteration on finite differences of the derivative would return the same `1/h`
-//! spectral radius on every contact scene, at ~20 extra solves per check).
+//! **Largest stable explicit step.** The ME derivatives are the model's own rates
+//! ([`ves_physics::Simulation::rates`]: the quasi-static velocity problem in the limit of a
+//! vanishing step, independent of `internal_step`). Their Jacobian's eigenvalues are the
+//! viscous relaxation rates of the scope and its contacts: the axial one EA/c_EA (1e4 1/s
+//! in the shipped scenarios, the stiffest), the walls' K/D (200 1/s), the guide's, the drive
+//! servo's 1/τ (1e3 1/s), bending EI/c_EI (10 1/s). Explicit Euler with step `Δ` is stable
+//! iff `Δ·ρ < 2` for the spectral radius ρ: [`largest_stable_step`] = 2/ρ, with ρ estimated
+//! at the state by power iteration on finite differences of the rates
+//! ([`ves_physics::Simulation::rate_spectral_radius`], ~20–60 evaluations, only when an
+//! explicit-Euler step is seen or a state is refused; cached until the next event or state
+//! restore).
 //!
 //! **Explicit-Euler detection.** At every `fmi2CompletedIntegratorStep` the accepted state
 //! `x_n` is compared with `x_{n−1} + Δ·f(x_{n−1})` from the previous accepted point: equality
-//! (to rounding) identifies a forward-Euler step, and if `Δ ≥ 2h` and the derivative at the
+//! (to rounding) identifies a forward-Euler step, and if `Δ ≥ 2/ρ` and the derivative at the
 //! new state differs from the previous one the step is refused before its state is ever
 //! used. (A derivative that did not change — steady motion — makes every integrator's step
-//! coincide with an Euler step, which is then exact and harmless: not refused.) Other explicit methods (Heun, RK4, …) are not identified; a step
-//! of theirs that diverges is stopped by the state check once the state leaves the possible
-//! set (their stability limits are of the same order: 2.0h for Heun, 2.8h for RK4).
+//! coincide with an Euler step, which is then exact and harmless: not refused.) Other
+//! explicit methods (Heun, RK4, …) are not identified; a step of theirs that diverges is
+//! stopped by the state check once the state leaves the possible set (their stability
+//! limits are of the same order: 2/ρ for Heun, 2.8/ρ for RK4).
 //!
 //! **Physically possible set** ([`check_state`]): finite values (checked by the export layer),
 //! insertion depth within `[−L, L]` (L = scope length), no node more than
@@ -40,20 +41,33 @@ use ves_physics::Simulation;
 /// local lumen radii where that is more).
 pub const FAR_BEYOND_WALL: f64 = 0.05;
 
-/// Largest step with which explicit Euler is stable on the ME derivatives (`2 h`, see the
-/// module docs).
-pub fn largest_stable_step(internal_step: f64) -> f64 {
-    2.0 * internal_step
+/// Largest step with which explicit Euler is stable on rates whose Jacobian has the
+/// spectral radius `rho` [1/s] (see the module docs).
+pub fn largest_stable_step(rho: f64) -> f64 {
+    if rho > 0.0 {
+        2.0 / rho
+    } else {
+        f64::INFINITY
+    }
 }
 
-/// The advice appended to every refusal.
-pub fn advice(internal_step: f64) -> String {
+/// The advice appended to every refusal: the largest stable explicit step at the state, if
+/// it could be estimated (`Err` says why not).
+pub fn advice(limit: Result<f64, String>) -> String {
+    let bound = match limit {
+        Ok(l) => format!(
+            "explicit integrators need steps below the largest stable step {l:.3e} s \
+             (explicit Euler: 2/rho, rho = {:.4e} 1/s the spectral radius of the rates' \
+             Jacobian at the state: the scope's viscous relaxation rates)",
+            2.0 / l
+        ),
+        Err(why) => {
+            format!("the largest stable explicit step could not be estimated at this state ({why})")
+        }
+    };
     format!(
-        "the model-exchange derivatives have time constant internal_step = {internal_step} s, \
-         so explicit integrators need steps below {} s (explicit Euler: the largest stable step \
-         is 2 x internal_step); use a smaller step, an implicit integrator (CVode/BDF), or \
-         co-simulation",
-        largest_stable_step(internal_step)
+        "the model-exchange derivatives are the model's own rates, which are stiff: {bound}; \
+         use a smaller step, an implicit integrator (CVode/BDF), or co-simulation"
     )
 }
 
@@ -104,12 +118,16 @@ pub fn check_state(sim: &Simulation, phys: &[f64]) -> Result<(), String> {
 #[derive(Debug, Clone, Default)]
 pub struct StepGuard {
     last: Option<(f64, Vec<f64>, Vec<f64>)>,
+    /// The largest stable explicit step estimated since the last reset.
+    pub limit: Option<f64>,
 }
 
 impl StepGuard {
-    /// Forget the last point (events, state restores: the next step starts afresh).
+    /// Forget the last point and the estimated limit (events, state restores: the next step
+    /// starts afresh).
     pub fn reset(&mut self) {
         self.last = None;
+        self.limit = None;
     }
 
     /// Remember the accepted point `(t, x, dx)`.
@@ -174,6 +192,7 @@ mod tests {
         assert_eq!(g.euler_step(h, &other), None, "not the Euler prediction");
         g.reset();
         assert_eq!(g.euler_step(h, &euler), None);
-        assert_eq!(largest_stable_step(0.005), 0.01);
+        assert_eq!(largest_stable_step(1e4), 2e-4);
+        assert_eq!(largest_stable_step(0.0), f64::INFINITY);
     }
 }

@@ -9,6 +9,7 @@ use ves_fmi_export::{
     Category, EventInfo, FmuKind, FmuModel, InstantiateContext, Logger, ModelError, StepEvent,
     StepResult, Table,
 };
+use ves_physics::drive::DriveRates;
 use ves_physics::metrics::{Metrics, METRIC_FIELDS};
 use ves_physics::scenario::ColonBodySpec;
 use ves_physics::{
@@ -24,6 +25,9 @@ use crate::vars::{self, vr, DiscreteOutput, Variant, MAX_BAKED_NODES};
 /// in its own `VESF` header with the GUID). Bump the version whenever [`Snapshot`] changes.
 pub const STATE_MAGIC: [u8; 4] = *b"VESE";
 pub const STATE_VERSION: u32 = 3;
+
+/// Largest number of rate evaluations of one stable-step estimate (power iteration).
+const STABILITY_PROBES: usize = 60;
 
 /// Parameters as set by the importer (`None` = not set: the loaded scenario's value applies)
 /// plus the loaded scenario.
@@ -359,6 +363,14 @@ impl Endoscope {
                      use co-simulation",
                 ));
             }
+            if self.kind == FmuKind::ModelExchange {
+                sc.rates_defined().map_err(|e| {
+                    ModelError::error(format!(
+                        "model exchange needs the model's rates, which this scenario does not \
+                         define: {e}; use co-simulation"
+                    ))
+                })?;
+            }
             self.check_colon(&sc)?;
             if self.cfg.use_scenario_program && sc.drive.expert.is_some() {
                 return Err(ModelError::error(
@@ -466,32 +478,66 @@ impl Endoscope {
         }
     }
 
-    /// ME: evaluates the velocity problem at the current state/inputs/time if needed.
+    /// ME: the feed-forward rates of the drive targets at the simulation's time: the
+    /// scenario program's when it drives, none for the position inputs.
+    fn feed_forward(&self, sim: &Simulation) -> DriveRates {
+        if self.cfg.use_scenario_program {
+            sim.program_rates_at(sim.time())
+        } else {
+            DriveRates::default()
+        }
+    }
+
+    /// ME: evaluates the rates at the current state/inputs/time if needed.
     fn ensure_me_eval(&mut self) -> Result<(), ModelError> {
-        let h = self.cfg.h();
         self.ensure_run()?;
         if self.run.as_ref().expect("built").me_valid {
             return Ok(());
         }
         let run = self.run.as_ref().expect("built");
         let inputs = self.inputs_at(&run.sim, run.sim.time());
+        let ff = self.feed_forward(&run.sim);
         let run = self.run.as_mut().expect("built");
         let t = run.sim.time();
-        run.sim
-            .derivatives(h, &inputs, &mut run.me_dx)
-            .map_err(|e| match e {
-                // A state the contact problem has no solution for: the importer's step was
-                // too large (ME has no step halving, so the physics' retry wording is wrong).
-                StepError::SolverFailed { status, .. } => ModelError::discard(format!(
+        let r = run.sim.rates(&inputs, &ff, &mut run.me_dx);
+        match r {
+            Ok(()) => {
+                run.out = run.sim.outputs().clone();
+                run.me_valid = true;
+                Ok(())
+            }
+            // A state the contact problem has no solution for: the importer's step was too
+            // large (ME has no step halving, so the physics' retry wording is wrong).
+            Err(StepError::SolverFailed { status, .. }) => {
+                let advice = me_guard::advice(self.stable_step());
+                Err(ModelError::discard(format!(
                     "the contact solver found no solution (status {status}) for the state at \
-                     t = {t} s; {}",
-                    me_guard::advice(h)
-                )),
-                e => ModelError::error(format!("derivative evaluation failed: {e}")),
-            })?;
-        run.out = run.sim.outputs().clone();
-        run.me_valid = true;
-        Ok(())
+                     t = {t} s; {advice}"
+                )))
+            }
+            Err(e) => Err(ModelError::error(format!(
+                "derivative evaluation failed: {e}"
+            ))),
+        }
+    }
+
+    /// ME: the largest stable explicit-Euler step at the simulation's state (cached in the
+    /// guard until the next event or state restore), or why it could not be estimated.
+    fn stable_step(&mut self) -> Result<f64, String> {
+        if let Some(l) = self.guard.limit {
+            return Ok(l);
+        }
+        let run = self.run.as_ref().ok_or("no simulation")?;
+        let inputs = self.inputs_at(&run.sim, run.sim.time());
+        let ff = self.feed_forward(&run.sim);
+        let run = self.run.as_mut().expect("checked");
+        let rho = run
+            .sim
+            .rate_spectral_radius(&inputs, &ff, STABILITY_PROBES)
+            .map_err(|e| e.to_string())?;
+        let l = me_guard::largest_stable_step(rho);
+        self.guard.limit = Some(l);
+        Ok(l)
     }
 
     /// ME: the current time, FMU state vector and derivative (evaluated if needed).
@@ -921,7 +967,6 @@ impl FmuModel for Endoscope {
 
     fn set_states(&mut self, x: &[f64]) -> Result<(), ModelError> {
         let variant = self.variant;
-        let h = self.cfg.h();
         let run = self.ensure_run()?;
         let nn = run.sim.scope().n_nodes();
         let mut cur = std::mem::take(&mut run.scratch);
@@ -932,12 +977,13 @@ impl FmuModel for Endoscope {
             // Only padding changed (e.g. a finite-difference Jacobian column): cache stays.
             Ok(())
         } else if let Err(why) = me_guard::check_state(&run.sim, &new) {
-            // Refused: the simulation keeps its state.
-            Err(ModelError::discard(format!(
-                "state at t = {} s is outside the physically possible set: {why}; {}",
-                run.sim.time(),
-                me_guard::advice(h)
-            )))
+            // Refused: the simulation keeps its (last valid) state, where the limit is taken.
+            let t = run.sim.time();
+            run.scratch = cur;
+            let advice = me_guard::advice(self.stable_step());
+            return Err(ModelError::discard(format!(
+                "state at t = {t} s is outside the physically possible set: {why}; {advice}"
+            )));
         } else {
             run.me_valid = false;
             run.sim
@@ -962,7 +1008,9 @@ impl FmuModel for Endoscope {
     }
 
     fn event_update(&mut self) -> Result<EventInfo, ModelError> {
-        // Discrete outputs change at events only: latch them at the current state.
+        // Discrete outputs change at events only: latch them at the current state. The
+        // contact set changed: the stable-step estimate is re-taken when next needed.
+        self.guard.limit = None;
         self.ensure_me_eval()?;
         self.latched = Some(Latched::of(&self.run.as_ref().expect("built").out)?);
         Ok(EventInfo::default())
@@ -977,16 +1025,18 @@ impl FmuModel for Endoscope {
 
     fn completed_integrator_step(&mut self) -> Result<StepEvent, ModelError> {
         let (t, x, dx) = self.me_point()?;
-        let h = self.cfg.h();
         if let Some(dt) = self.guard.euler_step(t, &x) {
-            let limit = me_guard::largest_stable_step(h);
-            if dt >= limit * (1.0 - 1e-9) && self.guard.derivative_changed(&dx) {
-                self.guard.reset();
-                return Err(ModelError::discard(format!(
-                    "the explicit Euler step of {dt} s to t = {t} s is not stable: the largest \
-                     stable step is {limit} s; {}",
-                    me_guard::advice(h)
-                )));
+            if self.guard.derivative_changed(&dx) {
+                let limit = self.stable_step();
+                if limit.as_ref().is_ok_and(|l| dt >= l * (1.0 - 1e-9)) {
+                    let l = limit.clone().expect("checked");
+                    self.guard.reset();
+                    return Err(ModelError::discard(format!(
+                        "the explicit Euler step of {dt} s to t = {t} s is not stable: the \
+                         largest stable step is {l:.3e} s; {}",
+                        me_guard::advice(limit)
+                    )));
+                }
             }
         }
         // Accept the friction stick/slip proposal of the evaluation at the accepted state.
@@ -1140,7 +1190,6 @@ impl FmuModel for Endoscope {
             u = self.inputs;
         }
         self.ensure_run()?;
-        let h = self.cfg.h();
         let fail = |e: ves_physics::StepError| {
             ModelError::error(format!("directional derivative: evaluation failed: {e}"))
         };
@@ -1162,9 +1211,10 @@ impl FmuModel for Endoscope {
             }
             FmuKind::ModelExchange => {
                 {
+                    let ff = self.feed_forward(&self.run.as_ref().expect("built").sim);
                     let run = self.run.as_mut().expect("built");
                     run.sim
-                        .derivatives(h, &to_drive(&u), &mut run.me_dx)
+                        .rates(&to_drive(&u), &ff, &mut run.me_dx)
                         .map_err(fail)?;
                     run.out = run.sim.outputs().clone();
                     run.me_valid = true;

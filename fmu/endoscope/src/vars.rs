@@ -87,13 +87,17 @@ pub const NOMINAL_ROLL: f64 = 1.0;
 
 /// Default experiment of the generic FMU: the first 10 s of the default scenario (free
 /// insertion, then the scope meets the colon wall at about 5 s). The step size is the default
-/// scenario's internal step (5 ms): a fixed-step explicit integrator is stable below twice the
-/// internal step in model exchange (see the crate docs), and co-simulation at this step
-/// reproduces `ves run` exactly.
+/// scenario's internal step (5 ms), the communication step of co-simulation, which at this
+/// step reproduces `ves run` exactly; model exchange's rates are stiff (explicit integrators
+/// need steps below ~2e-4 s, see the crate docs), so its importers integrate with their own
+/// (implicit) step control and use this as the output interval. The tolerance is 1e-6: the
+/// handle force is EA times the scope's axial strain, whose displacements are micrometres
+/// (CVode at rtol 1e-4 misses the force by 15 % of its peak on `motion_insertion.toml`, at
+/// 1e-5 by 3 %, at 1e-6 by 0.3 %; tests/python/test_me_integrators.py).
 pub const DEFAULT_START: f64 = 0.0;
 pub const DEFAULT_STOP: f64 = 10.0;
 pub const DEFAULT_STEP: f64 = 0.005;
-pub const DEFAULT_TOLERANCE: f64 = 1e-4;
+pub const DEFAULT_TOLERANCE: f64 = 1e-6;
 
 /// Value references.
 pub mod vr {
@@ -626,7 +630,7 @@ fn build_table(layout: &Layout) -> Vec<Var<Endoscope>> {
         &format!(
             "Internal physics step: co-simulation splits each communication step into steps of \
              this size (the last one shortened to land on the communication point); model \
-             exchange uses it as the step h of the quasi-static velocity problem{scen}"
+             exchange does not use it (its derivatives are the model's rates){scen}"
         ),
         real_param(
             |m| m.cfg.h(),
@@ -1189,9 +1193,11 @@ fn build_table(layout: &Layout) -> Vec<Var<Endoscope>> {
                 derivative_of: Some(vr::STATES + k as u32),
             },
             description: if layout.baked.is_some() {
-                "Velocity from the quasi-static velocity problem".into()
+                "Rate from the quasi-static velocity problem (limit of a vanishing step)".into()
             } else {
-                "Velocity from the quasi-static velocity problem (0 for padded states)".into()
+                "Rate from the quasi-static velocity problem (limit of a vanishing step; 0 for \
+                 padded states)"
+                    .into()
             },
             deps: solve_deps(),
             access: Access::Real(Box::new(move |m| m.derivative_value(k)), None),

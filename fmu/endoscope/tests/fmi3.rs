@@ -126,7 +126,8 @@ fn cs_equals_fmi2_bit_for_bit() {
     }
 }
 
-/// Model exchange through FMI 3.0 (explicit Euler at 1 ms on the motion-driven example)
+/// Model exchange through FMI 3.0 (explicit Euler at 0.1 ms, below the largest stable step of
+/// 2e-4 s, on the motion-driven example)
 /// equals the same loop through FMI 2.0 bit for bit, states and derivatives.
 #[test]
 fn me_equals_fmi2_bit_for_bit() {
@@ -154,8 +155,8 @@ fn me_equals_fmi2_bit_for_bit() {
     assert_eq!(n, vars::table().n_states());
     let (mut x2, mut dx2) = (vec![0.0; n], vec![0.0; n]);
     let (mut x3, mut dx3) = (vec![0.0; n], vec![0.0; n]);
-    let dt = 1e-3;
-    for k in 1..=300 {
+    let dt = 1e-4;
+    for k in 1..=3000 {
         a.get_continuous_states(&mut x2).unwrap();
         a.get_derivatives(&mut dx2).unwrap();
         b.get_continuous_states(&mut x3).unwrap();

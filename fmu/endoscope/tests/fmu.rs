@@ -74,8 +74,11 @@ fn cs_variable_communication_steps() {
     assert!((da - db).abs() < 1e-4, "{da} vs {db}");
 }
 
-/// ME: explicit Euler with the internal step on the ME derivatives reproduces CS (the CS
-/// step integrates the same velocity problem), and the ME interface behaves.
+/// ME: the derivatives are the model's own rates, so explicit Euler at a step below the
+/// largest stable one (2e-4 s here) reproduces co-simulation at the same (tiny) internal step
+/// to first order: 0.2 s of the default force-driven insertion at 5e-5 s, depth within 1 %
+/// of its change and tip within 1e-5 m of CS at internal_step 5e-5 s. The derivatives do not
+/// depend on internal_step (bit for bit at 1 ms and 5 ms).
 #[test]
 fn me_run_agrees_with_cs() {
     let mut m = me("me_run");
@@ -90,9 +93,10 @@ fn me_run_agrees_with_cs() {
     m.get_nominals_of_continuous_states(&mut nom).unwrap();
     assert!(nom.iter().all(|v| *v > 0.0));
     m.get_continuous_states(&mut x).unwrap();
-    let h = 0.005;
+    let h = 5e-5;
+    let steps = 4000;
     let mut t = 0.0;
-    for _ in 0..200 {
+    for _ in 0..steps {
         m.get_derivatives(&mut dx).unwrap();
         let nn = vars::default_scenario().scope.segments + 1;
         assert!(
@@ -114,16 +118,37 @@ fn me_run_agrees_with_cs() {
     let me_tip = get1(&mut m, vr::TIP_POSITION + 1);
 
     let mut c = cs("me_run_cs");
+    c.set_real(&[vr::INTERNAL_STEP], &[h]).unwrap();
     init(&mut c, 0.0, None);
-    c.do_step(0.0, 1.0, true).unwrap();
+    c.do_step(0.0, h * steps as f64, true).unwrap();
     let cs_depth = get1(&mut c, vr::INSERTION_DEPTH_ACTUAL);
     let cs_tip = get1(&mut c, vr::TIP_POSITION + 1);
+    let d0 = vars::default_scenario().drive.initial_depth;
+    eprintln!("ME Euler {h} s vs CS {h} s at t = {t}: depth {me_depth} vs {cs_depth} (from {d0}), tip y {me_tip} vs {cs_tip}");
+    assert!(me_depth > d0 + 1e-3, "the scope advanced: {me_depth}");
     assert!(
-        (me_depth - cs_depth).abs() < 1e-6 * cs_depth.abs().max(1e-3),
+        (me_depth - cs_depth).abs() < 0.01 * (cs_depth - d0),
         "{me_depth} vs {cs_depth}"
     );
-    assert!((me_tip - cs_tip).abs() < 1e-6, "{me_tip} vs {cs_tip}");
-    assert!(me_depth > vars::default_scenario().drive.initial_depth);
+    assert!((me_tip - cs_tip).abs() < 1e-5, "{me_tip} vs {cs_tip}");
+
+    // Independent of internal_step.
+    let mut derivs = Vec::new();
+    for (k, step) in [0.001, 0.005].into_iter().enumerate() {
+        let mut mi = me(&format!("me_run_h{k}"));
+        mi.set_real(&[vr::INTERNAL_STEP], &[step]).unwrap();
+        init(&mut mi, 0.0, None);
+        mi.new_discrete_states(&mut flags).unwrap();
+        mi.enter_continuous_time_mode().unwrap();
+        mi.set_continuous_states(&x).unwrap();
+        let mut d = vec![0.0; n];
+        mi.get_derivatives(&mut d).unwrap();
+        derivs.push(d);
+    }
+    assert!(
+        same_bits(&derivs[0], &derivs[1]),
+        "internal_step changed the rates"
+    );
 
     // CS functions are not part of this interface.
     assert!(m.set_real(&[vr::THRUST_FORCE], &[f64::NAN]).is_err());
@@ -942,33 +967,38 @@ fn scenario_exact_fmu_with_a_deformable_colon() {
     let _ = std::fs::remove_file(out);
 }
 
-/// The largest stable explicit step the FMU names (2 × internal_step) rests on the ME
-/// derivative's Jacobian having spectral radius below 1/internal_step: checked by a power
-/// iteration on central differences of fmi2GetDerivatives at a state in wall contact, and an
-/// explicit-Euler step of 2 × internal_step is refused with fmi2Discard and that message.
+/// The largest stable explicit step the FMU names is 2/ρ, ρ the spectral radius of the
+/// rates' Jacobian: checked against a power iteration written here on central differences of
+/// fmi2GetDerivatives (40 iterations) at a state in wall contact (motion_insertion.toml at
+/// 4.5 s, from a physics run, set as the ME state), within 3 %. An explicit-Euler step of
+/// 1.5·2/ρ is refused with fmi2Discard and that message; one of 0.5·2/ρ is accepted.
 #[test]
 fn me_spectral_radius_and_the_largest_stable_step() {
-    let name = "me_power";
-    let mut m = me(name);
-    set_scenario(&mut m, "motion_insertion.toml");
-    m.set_boolean(&[vr::USE_SCENARIO_PROGRAM], &[1]).unwrap();
-    init(&mut m, 0.0, None);
-    let mut flags = EventFlags::default();
-    m.new_discrete_states(&mut flags).unwrap();
-    m.enter_continuous_time_mode().unwrap();
+    let text = include_str!("../resources/motion_insertion.toml");
+    let sc = Scenario::from_toml_str(text).unwrap();
+    let mut sim = ves_physics::Simulation::new(&sc).unwrap();
+    while sim.time() < 4.5 - 1e-9 {
+        sim.step_scripted(sc.internal_step).unwrap();
+    }
+    assert!(sim.outputs().contact_count >= 1, "in wall contact");
+    let t0 = sim.time();
+    let mut phys = vec![0.0; sim.n_states()];
+    sim.get_continuous_states(&mut phys);
+    let nn = sc.scope.segments + 1;
     let n = vars::N_STATES;
-    let h = vars::default_scenario().internal_step;
-    let (mut x, mut dx) = (vec![0.0; n], vec![0.0; n]);
-    m.get_continuous_states(&mut x).unwrap();
-    // Explicit Euler at h (stable) into wall contact.
-    let mut t = 0.0;
-    for _ in 0..1000 {
-        m.get_derivatives(&mut dx).unwrap();
-        for (xi, di) in x.iter_mut().zip(&dx) {
-            *xi += h * di;
-        }
-        t += h;
-        m.set_time(t).unwrap();
+    let mut x = vec![0.0; n];
+    x[..3 * nn].copy_from_slice(&phys[..3 * nn]);
+    x[3 * vars::MAX_NODES..3 * vars::MAX_NODES + nn - 1].copy_from_slice(&phys[3 * nn..]);
+
+    let start = |name: &str| {
+        let mut m = me(name);
+        set_scenario(&mut m, "motion_insertion.toml");
+        m.set_boolean(&[vr::USE_SCENARIO_PROGRAM], &[1]).unwrap();
+        init(&mut m, 0.0, None);
+        let mut flags = EventFlags::default();
+        m.new_discrete_states(&mut flags).unwrap();
+        m.enter_continuous_time_mode().unwrap();
+        m.set_time(t0).unwrap();
         m.set_continuous_states(&x).unwrap();
         let (mut ev, mut term) = (false, false);
         m.completed_integrator_step(true, &mut ev, &mut term)
@@ -978,12 +1008,10 @@ fn me_spectral_radius_and_the_largest_stable_step() {
             m.new_discrete_states(&mut flags).unwrap();
             m.enter_continuous_time_mode().unwrap();
         }
-    }
-    assert!(
-        get_int(&mut m, vr::CONTACT_COUNT) >= 1,
-        "in wall contact at {t} s"
-    );
-    let nn = vars::default_scenario().scope.segments + 1;
+        m
+    };
+    let name = "me_power";
+    let mut m = start(name);
     let live: Vec<usize> = (0..3 * nn)
         .chain(3 * vars::MAX_NODES..3 * vars::MAX_NODES + nn - 1)
         .collect();
@@ -996,7 +1024,7 @@ fn me_spectral_radius_and_the_largest_stable_step() {
     let eps = 1e-7;
     let mut v = vec![0.0; n];
     for (j, &k) in live.iter().enumerate() {
-        v[k] = 1.0 + 0.1 * j as f64;
+        v[k] = if j % 2 == 0 { 1.0 } else { -0.7 };
     }
     let mut rho = 0.0;
     for _ in 0..40 {
@@ -1014,30 +1042,50 @@ fn me_spectral_radius_and_the_largest_stable_step() {
         v = jv;
     }
     m.set_continuous_states(&x).unwrap();
-    eprintln!(
-        "power iteration at t = {t} s: spectral radius {rho:.1} 1/s, rho * internal_step = {:.4}",
-        rho * h
-    );
-    assert!(rho * h <= 1.02, "rho * h = {}", rho * h);
-    assert!(rho * h >= 0.5, "stiff modes present: rho * h = {}", rho * h);
+    let limit = 2.0 / rho;
+    eprintln!("power iteration at t = {t0} s: spectral radius {rho:.1} 1/s, 2/rho = {limit:.4e} s");
+    assert!(rho > 1e3, "stiff axial modes: rho = {rho}");
 
-    // One explicit-Euler step of 2h: refused with the largest stable step in the message.
+    // One explicit-Euler step of 1.5 × 2/ρ: refused, naming the largest stable step.
+    let (mut ev, mut term) = (false, false);
+    let mut dx = vec![0.0; n];
     m.get_derivatives(&mut dx).unwrap();
-    let y: Vec<f64> = x.iter().zip(&dx).map(|(a, b)| a + 2.0 * h * b).collect();
-    t += 2.0 * h;
-    m.set_time(t).unwrap();
-    let r = m.set_continuous_states(&y).and_then(|_| {
-        let (mut ev, mut term) = (false, false);
-        m.completed_integrator_step(true, &mut ev, &mut term)
-    });
+    let y: Vec<f64> = x
+        .iter()
+        .zip(&dx)
+        .map(|(a, b)| a + 1.5 * limit * b)
+        .collect();
+    m.set_time(t0 + 1.5 * limit).unwrap();
+    let r = m
+        .set_continuous_states(&y)
+        .and_then(|_| m.completed_integrator_step(true, &mut ev, &mut term));
     assert!(matches!(r, Err(Fmi2Error::Discard)), "{r:?}");
-    assert!(
-        messages(name)
-            .iter()
-            .any(|s| s.contains("largest stable step is 0.01 s")),
-        "{:?}",
-        messages(name)
-    );
+    let msgs = messages(name);
+    let msg = msgs
+        .iter()
+        .find(|s| s.contains("the largest stable step is "))
+        .unwrap_or_else(|| panic!("{msgs:?}"));
+    let named: f64 = msg
+        .split("the largest stable step is ")
+        .nth(1)
+        .and_then(|s| s.split(' ').next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("{msg}"));
+    eprintln!("named: {named:.4e} s");
+    assert!((named - limit).abs() <= 0.03 * limit, "{named} vs {limit}");
+
+    // Half the limit: accepted.
+    let mut m = start("me_power_ok");
+    m.get_derivatives(&mut dx).unwrap();
+    let y: Vec<f64> = x
+        .iter()
+        .zip(&dx)
+        .map(|(a, b)| a + 0.5 * limit * b)
+        .collect();
+    m.set_time(t0 + 0.5 * limit).unwrap();
+    m.set_continuous_states(&y).unwrap();
+    m.completed_integrator_step(true, &mut ev, &mut term)
+        .expect("a stable Euler step is accepted");
 }
 
 /// Angulation through the FMU, in free space (a 0.6 m, 30-segment scope with a 10 cm bending
