@@ -84,8 +84,9 @@
 //! (the quasi-static velocity problem in the limit of a vanishing step, solved at the state:
 //! [`ves_physics::Simulation::rates`]). Evaluations are
 //! cached: setting states that differ only in padding, or re-reading, costs nothing.
-//! `fmi2CompletedIntegratorStep` accepts the friction stick/slip state of the accepted
-//! point. Nominals (declared in the table, returned by `fmi2GetNominalsOfContinuousStates`):
+//! `fmi2CompletedIntegratorStep` accepts the friction stick/slip state and the contact
+//! memory (the stick–slip law's slip speed and normal force, the Lankarani–Nikravesh approach
+//! speed) of the accepted point. Nominals (declared in the table, returned by `fmi2GetNominalsOfContinuousStates`):
 //! 0.1 m for positions, 1 rad for rolls. No event indicators; a change of the contact count
 //! is a step event (see Variables). Only quasi-static scenarios are accepted in ME (the
 //! dynamic model has velocity states).

@@ -171,6 +171,9 @@ pub(crate) struct Workspace {
     pub step_backup: State,
     pub guard_backup: State,
     pub pending_sliding: Vec<bool>,
+    /// The contact memory an evaluation without integration proposes (accepted with the
+    /// stick/slip proposal by [`Simulation::completed_integrator_step`]).
+    pub pending_memory: Vec<SlotMemory>,
     /// Rates of the handle's motion targets in the rate problem ([`Simulation::rates`]).
     pub drive_rates: DriveRates,
     pub iters_this_step: u32,
@@ -338,6 +341,7 @@ impl Simulation {
             guard_backup: State::default(),
             drive_rates: DriveRates::default(),
             pending_sliding: Vec::new(),
+            pending_memory: Vec::new(),
             iters_this_step: 0,
             solve_time_this_step: 0.0,
             slots_fresh: false,
@@ -883,6 +887,7 @@ impl Simulation {
         let state = self.state.clone();
         let outputs = self.outputs.clone();
         let pending = self.ws.pending_sliding.clone();
+        let pending_memory = self.ws.pending_memory.clone();
         let mut x0 = vec![0.0; n];
         self.get_continuous_states(&mut x0);
         let mut f0 = vec![0.0; n];
@@ -921,6 +926,7 @@ impl Simulation {
         self.state = state;
         self.outputs = outputs;
         self.ws.pending_sliding = pending;
+        self.ws.pending_memory = pending_memory;
         self.ws.slots_fresh = false;
         let d = self.state.drive;
         self.update_chain(&d);
@@ -965,11 +971,18 @@ impl Simulation {
         self.state.drive = *inputs;
     }
 
-    /// Accepts the friction state of the last [`Self::derivatives`] evaluation, and adds its
-    /// outputs (at the accepted state) to the metrics.
+    /// Accepts the friction state and the contact memory of the last evaluation
+    /// ([`Self::rates`], [`Self::derivatives`]), and adds its outputs (at the accepted state)
+    /// to the metrics.
     pub fn completed_integrator_step(&mut self) {
         if self.ws.pending_sliding.len() == self.state.sliding.len() {
             self.state.sliding.clone_from(&self.ws.pending_sliding);
+            self.ws.slots_fresh = false;
+        }
+        if self.ws.pending_memory.len() == self.state.contact_memory.len() {
+            self.state
+                .contact_memory
+                .clone_from(&self.ws.pending_memory);
             self.ws.slots_fresh = false;
         }
         self.update_metrics();

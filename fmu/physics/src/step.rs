@@ -397,7 +397,8 @@ impl Simulation {
         }
         for (sl, g) in self.ws.slots.iter().enumerate() {
             let rc = g.law.rate_compliance(g.gap);
-            if g.live && g.gap <= 0.0 && !(rc.is_finite() && rc > 0.0) {
+            // (At zero indentation an undamped law has no force: that slot is left out.)
+            if g.live && g.gap < 0.0 && !(rc.is_finite() && rc > 0.0) {
                 return Err(StepError::NoRates {
                     time: self.state.time,
                     why: format!(
@@ -568,6 +569,11 @@ impl Simulation {
         let n_v = self.layout.n_v;
         // Generalized contact impulse Jᵀγ and per-slot outputs.
         self.ws.jt_gamma.iter_mut().for_each(|v| *v = 0.0);
+        if !integrate {
+            self.ws
+                .pending_memory
+                .clone_from(&self.state.contact_memory);
+        }
         let mut contacts = std::mem::take(&mut self.outputs.contacts);
         contacts.resize(self.layout.n_slots, ContactOutput::default());
         let mut node_force = std::mem::take(&mut self.outputs.node_contact_force);
@@ -629,9 +635,14 @@ impl Simulation {
             };
             friction_power += -(gt1 * ut1 + gt2 * ut2) / h;
             let gap_end = g.gap + h_move * un;
+            let speed = (ut1 * ut1 + ut2 * ut2).sqrt();
             if integrate {
-                let speed = (ut1 * ut1 + ut2 * ut2).sqrt();
                 self.state.contact_memory[sl].update(gap_end, un, active, gn / h, speed);
+            } else {
+                // An evaluation (model exchange): the memory the accepted point would leave.
+                let mut m = self.state.contact_memory[sl];
+                m.update(gap_end, un, active, gn / h, speed);
+                self.ws.pending_memory[sl] = m;
             }
             if active {
                 wall_damp_power += g.law.damping_rate(g.gap) * un * un;
