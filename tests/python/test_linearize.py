@@ -119,22 +119,30 @@ def check_helper(at):
     du = 0.01 * ramp(at)["insertion_depth"]
     dy = me_step(FMU, at, du, 0.5) - me_step(FMU, at, 0.0, 0.5)
     # dy[k - 1] is sampled at at + k h: the model's y_k after k steps of the held input.
-    x = np.zeros(py["A"].shape[0])
+    check_prediction(py, du, dy, advance_first=True, what=f"t = {at} s, ME ")
+
+
+def check_prediction(model, du, dy, advance_first, what):
+    """Each output's response dy to the held input step du against the linear model's, within
+    5 % of its largest change (y_k after k steps if advance_first, else before the k-th)."""
+    x = np.zeros(model["A"].shape[0])
+    u = np.array([du, 0.0])
     pred = []
     for _ in range(dy.shape[0]):
-        u = np.array([du, 0.0])
-        x = py["A"] @ x + py["B"] @ u
-        pred.append(py["C"] @ x + py["D"] @ u)
+        if advance_first:
+            x = model["A"] @ x + model["B"] @ u
+        pred.append(model["C"] @ x + model["D"] @ u)
+        if not advance_first:
+            x = model["A"] @ x + model["B"] @ u
     pred = np.array(pred)
     for i, name in enumerate(OUTPUTS):
         scale = np.abs(dy[:, i]).max()
         if name == "handle_torque":
-            check(scale < 1e-9, f"ME {name}: no torque from an insertion step ({scale:.1e})")
+            check(scale < 1e-9, f"{what}{name}: no torque from an insertion step ({scale:.1e})")
             continue
         err = np.abs(dy[:, i] - pred[:, i]).max() / scale
-        check(err <= 0.05, f"t = {at} s, ME {name}: the helper's model predicts the FMU's "
-              f"response to a 1 % step within {100 * err:.2f} % of its largest change "
-              f"{scale:.4e}")
+        check(err <= 0.05, f"{what}{name}: FMU response to a 1 % step predicted within "
+              f"{100 * err:.2f} % of its largest change {scale:.4e}")
 
 
 check_helper(3.0)
@@ -171,21 +179,7 @@ def cs_run(offset):
 
 du = 0.01 * j["inputs"][0]["value"]
 dy = cs_run(du) - cs_run(0.0)
-x = np.zeros(lin["A"].shape[0])
-pred = []
-for _ in range(dy.shape[0]):
-    u = np.array([du, 0.0])
-    pred.append(lin["C"] @ x + lin["D"] @ u)
-    x = lin["A"] @ x + lin["B"] @ u
-pred = np.array(pred)
-for i, name in enumerate(OUTPUTS):
-    scale = np.abs(dy[:, i]).max()
-    if name == "handle_torque":
-        check(scale < 1e-9, f"{name}: no torque from an insertion step ({scale:.1e})")
-        continue
-    err = np.abs(dy[:, i] - pred[:, i]).max() / scale
-    check(err <= 0.05, f"{name}: FMU response to a 1 % step predicted within {100 * err:.2f} % "
-          f"of its largest change {scale:.4e}")
+check_prediction(lin, du, dy, advance_first=False, what="")
 
 # 4. The rig's model against the design's analytic insertion axis.
 import math  # noqa: E402
