@@ -837,8 +837,9 @@ impl Simulation {
 
     /// The model's own rates at the current state (model exchange): the quasi-static
     /// velocity problem in the limit of a vanishing step ([`Horizon::Rate`]: viscosities
-    /// against elastic forces and loads, the walls' Kelvin–Voigt law λ = K δ + D δ̇ on every
-    /// indented contact, the Coulomb cone), independent of any step size. In motion mode the
+    /// against elastic forces and loads, the walls' Kelvin–Voigt law λ = K δ + D δ̇ on the
+    /// contact slots the step would pose, the Coulomb cone with the Acary–Cadoux shift at its
+    /// fixed point), independent of any step size. In motion mode the
     /// handle moves at [`drive::servo_rates`] towards `inputs` with the feed-forward `ff`
     /// (the program's [`Self::program_rates_at`], or zero for a position input). Outputs
     /// (forces, contacts) are those of the rates; the stick/slip state changes only by
@@ -873,7 +874,7 @@ impl Simulation {
 
     /// Spectral radius ρ of the Jacobian ∂rates/∂x at the current state, estimated by power
     /// iteration on forward differences of [`Self::rates`] (states perturbed by
-    /// [`RATE_PROBE_DELTA`], friction and contact sets held; at most `max_iter` evaluations,
+    /// [`RATE_PROBE_DELTA`], the stick/slip state held; at most `max_iter` evaluations,
     /// stopping when two estimates agree to 0.1 %). Explicit Euler on the rates is stable
     /// for steps below 2/ρ (the rates' stiff modes are real: viscous relaxation). The state,
     /// outputs and stick/slip proposal are left as they were.
