@@ -43,6 +43,36 @@ pub struct ConicProblem {
 }
 
 impl ConicProblem {
+    /// A Clarabel solver for this program with the step's settings
+    /// ([`solve::clarabel_settings`]) at `gap_tolerance`, not yet solved: to re-solve a
+    /// captured program (benchmarks, cross-checks).
+    pub fn clarabel_solver(
+        &self,
+        max_iterations: u32,
+        gap_tolerance: f64,
+    ) -> Result<clarabel::solver::DefaultSolver<f64>, String> {
+        let pattern = |m, n, colptr: &[usize], rowval: &[usize]| crate::sparse::Pattern {
+            m,
+            n,
+            colptr: colptr.to_vec(),
+            rowval: rowval.to_vec(),
+        };
+        solve::new_solver(
+            (
+                &pattern(self.n, self.n, &self.p_colptr, &self.p_rowval),
+                &self.p_nzval,
+            ),
+            &self.q,
+            (
+                &pattern(self.m, self.n, &self.a_colptr, &self.a_rowval),
+                &self.a_nzval,
+            ),
+            &self.b,
+            (self.zero_cone, self.soc3_cones),
+            solve::clarabel_settings(max_iterations, gap_tolerance),
+        )
+    }
+
     /// The program of `solver`'s last solve (`prog` on `layout`, restricted to its included
     /// slots) with that solve's solution.
     #[must_use]

@@ -32,6 +32,62 @@ pub const GAP_TOLERANCE: f64 = 1e-12;
 /// data are not scaled down, which would loosen the gap criterion in absolute terms.
 pub const MAX_NORMALIZATION: f64 = 100.0;
 
+/// Clarabel's settings for a step's program, with the interior-point iteration limit and the
+/// duality-gap tolerance (absolute and relative; the physics core solves at [`GAP_TOLERANCE`]).
+/// The one home of the solver's configuration: the step bench re-solves captured programs
+/// with it at other tolerances.
+#[must_use]
+pub fn clarabel_settings(max_iterations: u32, gap_tolerance: f64) -> DefaultSettings<f64> {
+    DefaultSettingsBuilder::default()
+        .verbose(false)
+        .presolve_enable(false)
+        .input_sparse_dropzeros(false)
+        .max_iter(max_iterations)
+        // Iterative refinement of the KKT solves costs ~30% of the solve time and is not
+        // needed at the accuracy the (Jacobi-scaled) step problem requires; the analytic
+        // and invariant tests are run with these settings.
+        .iterative_refinement_enable(false)
+        // The problem is Jacobi-scaled at every step. Clarabel's own equilibration would
+        // be computed from the first problem and reused by every data update, making a
+        // step depend on the history of the solver object; off, a step depends only on
+        // (state, inputs, h), so a restored state reproduces a run bit for bit.
+        .equilibrate_enable(false)
+        // The right-hand sides are normalized (`Restriction::gather`, 1 ≤ β ≤ 100): the
+        // iterates start at the scale of the solution. Against a 1e-15 solve of the same
+        // program, the largest velocity / impulse error is 9.4e-6 / 2.3e-5 of its largest
+        // value against 1.0e-3 / 1.3e-3 unnormalized (curved colon, 60 segments), 8.3e-14
+        // against 6.2e-11 (deformable_bend), 2.4e-9 against 2.9e-7 (adult colonoscopy),
+        // in 17 / 10 / 9 interior-point iterations instead of 19 / 13 / 13.
+        .tol_gap_abs(gap_tolerance)
+        .tol_gap_rel(gap_tolerance)
+        .build()
+        .expect("valid Clarabel settings")
+}
+
+/// A Clarabel solver for minimize ½zᵀPz + qᵀz subject to b − Az ∈ {0}^n_eq × SOC(3)^n_cones,
+/// with P (its upper triangle) and A given as (pattern, values) and `cones` = (n_eq, n_cones).
+pub(crate) fn new_solver(
+    p: (&Pattern, &[f64]),
+    q: &[f64],
+    a: (&Pattern, &[f64]),
+    b: &[f64],
+    cones: (usize, usize),
+    settings: DefaultSettings<f64>,
+) -> Result<DefaultSolver<f64>, String> {
+    let csc = |(pat, nz): (&Pattern, &[f64])| {
+        CscMatrix::new(
+            pat.m,
+            pat.n,
+            pat.colptr.clone(),
+            pat.rowval.clone(),
+            nz.to_vec(),
+        )
+    };
+    let mut kinds = vec![SupportedConeT::ZeroConeT(cones.0)];
+    kinds.extend((0..cones.1).map(|_| SupportedConeT::SecondOrderConeT(3)));
+    DefaultSolver::new(&csc(p), q, &csc(a), b, &kinds, settings).map_err(|e| e.to_string())
+}
+
 /// The data of one conic program on a [`Layout`], in Clarabel's scaled form: minimize
 /// ½zᵀPz + qᵀz subject to b − Az ∈ {0}^n_eq × SOC(3)^n_slots, with z = Σ⁻¹ z_phys.
 #[derive(Debug, Clone)]
@@ -233,30 +289,7 @@ impl ConicSolver {
     }
 
     fn settings(&self) -> DefaultSettings<f64> {
-        DefaultSettingsBuilder::default()
-            .verbose(false)
-            .presolve_enable(false)
-            .input_sparse_dropzeros(false)
-            .max_iter(self.max_iterations)
-            // Iterative refinement of the KKT solves costs ~30% of the solve time and is not
-            // needed at the accuracy the (Jacobi-scaled) step problem requires; the analytic
-            // and invariant tests are run with these settings.
-            .iterative_refinement_enable(false)
-            // The problem is Jacobi-scaled at every step. Clarabel's own equilibration would
-            // be computed from the first problem and reused by every data update, making a
-            // step depend on the history of the solver object; off, a step depends only on
-            // (state, inputs, h), so a restored state reproduces a run bit for bit.
-            .equilibrate_enable(false)
-            // The right-hand sides are normalized (`Restriction::gather`, 1 ≤ β ≤ 100): the
-            // iterates start at the scale of the solution. Against a 1e-15 solve of the same
-            // program, the largest velocity / impulse error is 9.4e-6 / 2.3e-5 of its largest
-            // value against 1.0e-3 / 1.3e-3 unnormalized (curved colon, 60 segments), 8.3e-14
-            // against 6.2e-11 (deformable_bend), 2.4e-9 against 2.9e-7 (adult colonoscopy),
-            // in 17 / 10 / 9 interior-point iterations instead of 19 / 13 / 13.
-            .tol_gap_abs(GAP_TOLERANCE)
-            .tol_gap_rel(GAP_TOLERANCE)
-            .build()
-            .expect("valid Clarabel settings")
+        clarabel_settings(self.max_iterations, GAP_TOLERANCE)
     }
 
     /// Solves `prog` (on `layout`) restricted to the slots with `included[sl]`: the others are
@@ -288,33 +321,15 @@ impl ConicSolver {
                 .and_then(|()| s.update_b(&r.b))
                 .map_err(|e| SolveFailure::Setup(e.to_string()))?;
         } else {
-            let p = CscMatrix::new(
-                r.p_pat.m,
-                r.p_pat.n,
-                r.p_pat.colptr.clone(),
-                r.p_pat.rowval.clone(),
-                r.p_nz.clone(),
-            );
-            let a = CscMatrix::new(
-                r.a_pat.m,
-                r.a_pat.n,
-                r.a_pat.colptr.clone(),
-                r.a_pat.rowval.clone(),
-                r.a_nz.clone(),
-            );
-            let mut cones = vec![SupportedConeT::ZeroConeT(layout.n_eq)];
-            for _ in 0..r.slot_of.len() {
-                cones.push(SupportedConeT::SecondOrderConeT(3));
-            }
-            let solver = DefaultSolver::new(
-                &p,
+            let solver = new_solver(
+                (&r.p_pat, &r.p_nz),
                 &r.q,
-                &a,
+                (&r.a_pat, &r.a_nz),
                 &r.b,
-                &cones,
+                (layout.n_eq, r.slot_of.len()),
                 settings.expect("settings are made when the solver is built"),
             )
-            .map_err(|e| SolveFailure::Setup(e.to_string()))?;
+            .map_err(SolveFailure::Setup)?;
             self.solver = Some(solver);
         }
         let s = self.solver.as_mut().expect("built above");
