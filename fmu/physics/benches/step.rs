@@ -17,9 +17,11 @@
 use std::sync::atomic::Ordering;
 use std::time::Instant;
 
+use clarabel::solver::IPSolver;
 use criterion::{criterion_group, criterion_main, Criterion};
-use ves_physics::scenario::{AnchorSpec, ColonBodySpec, TetherSpec};
-use ves_physics::{DriveInputs, Scenario, Schedule, Simulation};
+use ves_physics::conic::solve::GAP_TOLERANCE;
+use ves_physics::scenario::{AnchorSpec, ColonBodySpec, RadiusSpec, TetherSpec};
+use ves_physics::{ConicProblem, DriveInputs, Scenario, Schedule, Simulation};
 
 #[path = "../tests/support/counting.rs"]
 mod counting;
@@ -264,6 +266,217 @@ fn bench(c: &mut Criterion) {
     println!(
         "  fitted exponent of step time against segment count, 20..200: {:.3} (1 = linear)",
         fitted_exponent(&points)
+    );
+
+    clarabel_floor();
+}
+
+/// Clarabel's KKT matrix of a captured program as Clarabel factors it (upper triangle of
+/// [P, Aᵀ; A, −W²] with W² a dense 3×3 block per second-order cone and a diagonal for the
+/// zero cone; identity blocks stand in for the scalings, which leave the pattern unchanged),
+/// factored by Clarabel's own QDLDL with its default (AMD) ordering. Returns the dimension,
+/// nonzeros of the matrix and of L, and the median time of one numeric factorisation and of
+/// one pair of triangular solves [s] (each over `reps` repetitions).
+fn kkt_factor_time(p: &ConicProblem, reps: usize) -> (usize, usize, usize, f64, f64) {
+    use clarabel::algebra::CscMatrix;
+    use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
+    let (n, dim) = (p.n, p.n + p.m);
+    let mut cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); dim];
+    for (j, col) in cols.iter_mut().enumerate().take(n) {
+        let mut diag = false;
+        for k in p.p_colptr[j]..p.p_colptr[j + 1] {
+            col.push((p.p_rowval[k], p.p_nzval[k]));
+            diag |= p.p_rowval[k] == j;
+        }
+        if !diag {
+            col.push((j, 1e-8));
+        }
+    }
+    for j in 0..n {
+        for k in p.a_colptr[j]..p.a_colptr[j + 1] {
+            cols[n + p.a_rowval[k]].push((j, p.a_nzval[k]));
+        }
+    }
+    for r in 0..p.zero_cone {
+        cols[n + r].push((n + r, -1e-8));
+    }
+    for c in 0..p.soc3_cones {
+        let r0 = n + p.zero_cone + 3 * c;
+        for a in 0..3 {
+            for b in 0..=a {
+                cols[r0 + a].push((r0 + b, if a == b { -1.0 } else { -0.1 }));
+            }
+        }
+    }
+    let (mut colptr, mut rowval, mut nzval) = (vec![0], Vec::new(), Vec::new());
+    for c in &mut cols {
+        c.sort_by_key(|e| e.0);
+        for &(r, v) in c.iter() {
+            rowval.push(r);
+            nzval.push(v);
+        }
+        colptr.push(rowval.len());
+    }
+    let k = CscMatrix::new(dim, dim, colptr, rowval, nzval);
+    let signs: Vec<i8> = (0..dim).map(|i| if i < n { 1 } else { -1 }).collect();
+    let settings = QDLDLSettingsBuilder::default()
+        .Dsigns(signs)
+        .build()
+        .expect("QDLDL settings");
+    let mut f = QDLDLFactorisation::new(&k, Some(settings)).expect("KKT factorisation");
+    let mut tf: Vec<f64> = (0..reps)
+        .map(|_| {
+            let s = Instant::now();
+            f.refactor().expect("refactor");
+            s.elapsed().as_secs_f64()
+        })
+        .collect();
+    let mut rhs = vec![1.0; dim];
+    let mut ts: Vec<f64> = (0..reps)
+        .map(|_| {
+            let s = Instant::now();
+            f.solve(&mut rhs);
+            s.elapsed().as_secs_f64()
+        })
+        .collect();
+    let nnz_k = k.nnz();
+    let nnz_l = f.L.nnz();
+    (
+        dim,
+        nnz_k,
+        nnz_l,
+        Quantiles::of(&mut tf).median,
+        Quantiles::of(&mut ts).median,
+    )
+}
+
+/// Steps `n` times; the median step time and Clarabel's median time per interior-point
+/// iteration (its time in the step over the step's iterations), and the mean iterations.
+fn step_and_iteration_time(
+    sim: &mut Simulation,
+    inp: &DriveInputs,
+    h: f64,
+    n: usize,
+) -> (f64, f64, f64) {
+    let mut step = Vec::with_capacity(n);
+    let mut per_iter = Vec::with_capacity(n);
+    let mut iters = 0.0;
+    for _ in 0..n {
+        let s = Instant::now();
+        sim.step(h, inp).expect("floor step");
+        step.push(s.elapsed().as_secs_f64());
+        let o = sim.outputs();
+        iters += f64::from(o.solver_iterations);
+        per_iter.push(o.solver_time / f64::from(o.solver_iterations.max(1)));
+    }
+    (
+        Quantiles::of(&mut step).median,
+        Quantiles::of(&mut per_iter).median,
+        iters / n as f64,
+    )
+}
+
+/// Clarabel's iterations, status and solution (x, z) on a captured program at `tol`.
+fn resolved(p: &ConicProblem, tol: f64) -> (u32, String, Vec<f64>, Vec<f64>) {
+    let mut s = p.clarabel_solver(200, tol).expect("captured program");
+    s.solve();
+    let sol = &s.solution;
+    (
+        sol.iterations,
+        format!("{:?}", sol.status),
+        sol.x.clone(),
+        sol.z.clone(),
+    )
+}
+
+/// Largest |a − b| over the largest |b|.
+fn relative_error(a: &[f64], b: &[f64]) -> f64 {
+    let scale = b
+        .iter()
+        .fold(0.0_f64, |m, v| m.max(v.abs()))
+        .max(f64::MIN_POSITIVE);
+    a.iter()
+        .zip(b)
+        .fold(0.0_f64, |m, (x, y)| m.max((x - y).abs()))
+        / scale
+}
+
+/// What one step costs inside Clarabel, for the issue's 1000 steps/s target (60 segments, ≥ 40
+/// active contacts, step 1 ms): the curved colon of [`curved`] held at 0.8 m with a 1 ms
+/// step, in its 7 mm lumen (the bench's held case) and in a 10 mm lumen (the fewest contacts
+/// above 40), and the same scope moving in a straight 5 cm lumen where no slot is posed.
+///
+/// Per scene it prints the step and Clarabel's time per interior-point iteration, the captured
+/// program's size, the time of one QDLDL factorisation of its KKT matrix and of one pair of
+/// triangular solves on their own, the iterations Clarabel needs on the same program at looser
+/// gap tolerances, and the bound that follows. Every Clarabel iteration factors the KKT matrix
+/// once and solves with it three times (the constant part, the affine and the combined
+/// direction: `IPSolver::solve` and `DefaultKKTSystem` in Clarabel 0.11), so a step costs at
+/// least iterations × (factorisation + 3 solves), with everything else free: the floor printed
+/// for each tolerance, beside the solution's error against a 1e-14 solve of the same program.
+fn clarabel_floor() {
+    println!("\nClarabel floor (60 segments, step 1 ms, median of 300 steps after 600):");
+    for (what, lumen) in [("7 mm", 0.007), ("10 mm", 0.010)] {
+        let mut sc = curved(60);
+        sc.internal_step = 0.001;
+        sc.colon.radius = RadiusSpec::Constant { value: lumen };
+        let (mut sim, inp) = warmed(&sc, 600);
+        let (step, per_iter, iters) =
+            step_and_iteration_time(&mut sim, &inp, sc.internal_step, 300);
+        let contacts = sim.outputs().contact_count;
+        println!(
+            "  curved colon, {what} lumen, held: {:7.1} us/step ({:.0} steps/s), {contacts} active \
+             contacts, {iters:.1} IPM iterations, Clarabel {:6.1} us per iteration",
+            step * 1e6,
+            1.0 / step,
+            per_iter * 1e6
+        );
+        let p = sim.last_problem();
+        let (dim, nnz_k, nnz_l, t_factor, t_solve) = kkt_factor_time(&p, 400);
+        println!(
+            "    program: {} variables, {} rows, {} second-order cones posed; KKT {dim} x {dim}, \
+             {nnz_k} nonzeros (upper), L {nnz_l} (AMD)",
+            p.n, p.m, p.soc3_cones
+        );
+        println!(
+            "    QDLDL on its own: one factorisation {:6.1} us, one pair of triangular solves \
+             {:6.1} us",
+            t_factor * 1e6,
+            t_solve * 1e6
+        );
+        let tight = resolved(&p, 1e-14);
+        for tol in [GAP_TOLERANCE, 1e-10, 1e-8, 1e-6] {
+            let (it, status, x, z) = resolved(&p, tol);
+            let floor = f64::from(it) * (t_factor + 3.0 * t_solve);
+            println!(
+                "    gap tolerance {tol:.0e}: {it:2} iterations ({status}), largest error against a \
+                 1e-14 solve {:.1e} (velocities) / {:.1e} (impulses) of the largest; floor {it} x \
+                 (factorisation + 3 solves) = {:6.0} us: at most {:5.0} steps/s",
+                relative_error(&x, &tight.2),
+                relative_error(&z, &tight.3),
+                floor * 1e6,
+                1.0 / floor
+            );
+        }
+    }
+    let mut free = Scenario::straight_lumen(60, 1.0, 0.03, 0.05, 2.0);
+    free.internal_step = 0.001;
+    free.drive.initial_depth = 0.5;
+    free.drive.insertion = Schedule::Ramp {
+        start: 0.5,
+        rate: 0.03,
+        t0: 0.0,
+        end: None,
+    };
+    let (mut sim_f, inp_f) = warmed(&free, 600);
+    let (step_f, _, iters_f) = step_and_iteration_time(&mut sim_f, &inp_f, free.internal_step, 300);
+    println!(
+        "  straight 5 cm lumen, moving at 3 cm/s: {:7.1} us/step ({:.0} steps/s), {} active \
+         contacts, {} cones posed, {iters_f:.1} IPM iterations",
+        step_f * 1e6,
+        1.0 / step_f,
+        sim_f.outputs().contact_count,
+        sim_f.last_problem().soc3_cones
     );
 }
 
