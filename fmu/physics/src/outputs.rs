@@ -240,7 +240,7 @@ pub struct SolverStats {
     #[serde(default)]
     pub relayouts: u64,
     /// Changes of the set of posed contact slots (see
-    /// [`crate::contact::slots::CANDIDATE_GAP`]), each one a new Clarabel solver. The first
+    /// [`crate::contact::slots::is_candidate`]), each one a new Clarabel solver. The first
     /// build of the run and the first build after each relayout (which replaces the solver)
     /// are not counted: those are in `relayouts`.
     #[serde(default)]

@@ -456,10 +456,11 @@ impl Simulation {
     /// velocities at the start of the step); every slot if pruning is off.
     fn select_slots(&mut self, h: f64) {
         let prune = self.scenario.solver.prune_slots;
+        let margin = slots::candidate_gap(self.scenario.internal_step);
         for sl in 0..self.layout.n_slots {
             let keep = !prune || {
                 let (un, ut1, ut2) = self.slot_velocity(sl);
-                slots::is_candidate(&self.ws.slots[sl], un, ut1.hypot(ut2), h)
+                slots::is_candidate(&self.ws.slots[sl], un, ut1.hypot(ut2), h, margin)
             };
             self.ws.included[sl] = keep;
         }

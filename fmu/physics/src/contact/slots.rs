@@ -314,30 +314,50 @@ fn set_wall(
     g.live = g.gap < FAR_GAP;
 }
 
-/// A slot this close to the wall [m] is always in the step's program. Further away, it is
-/// in the program only if [`APPROACH_SAFETY`] times its relative velocity of the last step
-/// would violate its cone (u_n − μ‖u_t‖ below the law's target normal velocity v̂_n(φ)).
+/// The speed [m/s] of the candidate test's gap margin: a slot whose gap is below this speed
+/// times the scenario's internal step ([`candidate_gap`]) is always in the step's program,
+/// as if it could approach the wall at this speed beyond what its last relative velocity
+/// predicts. Further away, a slot is in the program only if [`APPROACH_SAFETY`] times its
+/// relative velocity of the last step would violate its cone (u_n − μ‖u_t‖ below the law's
+/// target normal velocity v̂_n(φ)).
+///
 /// This only decides what is *tried*: after every solve, [`excluded_slot_violates`] checks
 /// each left-out slot against its cone, and a violated one is added and the program solved
 /// again, so the accepted solution is the solution of the program with every slot (to the
-/// solver's tolerance). The values trade the size of the program against the re-solves,
-/// measured on the adult colonoscopy (`ves run`, before the program's normalization): 0.2 mm
-/// and a factor 2 left 40 re-solves in ~2400 steps (p99 step time 1.88 × median), 0.3 mm and 2
-/// left 25 (1.81 ×), 0.4 mm and 3 left 6 (1.27 ×, median +2 % over 0.2 mm); without the
-/// friction term in the test, 1 mm left none at a 7 % larger median. Not a physical
-/// parameter: results do not depend on it beyond the solver's tolerance.
-pub const CANDIDATE_GAP: f64 = 4e-4;
+/// solver's tolerance). Not a physical parameter: results do not depend on it beyond the
+/// solver's tolerance. It trades the size of the program against the re-solves.
+///
+/// The margin was a fixed gap of 0.4 mm, chosen on the adult colonoscopy (internal step 20
+/// ms), where it equals 2 cm/s × 20 ms, so that case is unchanged. Measured there (`ves
+/// run`, before the program's normalization): 0.2 mm and a factor 2 left 40 re-solves in
+/// ~2400 steps (p99 step time 1.88 × median), 0.3 mm and 2 left 25 (1.81 ×), 0.4 mm and 3
+/// left 6 (1.27 ×, median +2 % over 0.2 mm); without the friction term in the test, 1 mm left
+/// none at a 7 % larger median. A fixed 0.4 mm is a margin of 0.4 m/s at a 1 ms step: there
+/// it posed 79 cones per step for 47 contacts (the step bench's 60-segment scope held in a 10
+/// mm lumen) and 44 on average in `validation/bench/mujoco_scene.toml`. Scaled with the step,
+/// 49 and 20.9 are posed, with 0 re-solves in 300 steps and 2 in 3500, and the median step
+/// time is 0.74 and 0.75 of the fixed margin's (three alternating runs of each build).
+pub const CANDIDATE_APPROACH_SPEED: f64 = 0.02;
 
-/// Factor on a slot's last relative velocity in the candidate test of [`CANDIDATE_GAP`].
+/// The candidate test's gap margin [m] for a scenario with internal step `h`:
+/// [`CANDIDATE_APPROACH_SPEED`] × `h` (0.4 mm at 20 ms, 0.1 mm at 5 ms, 20 µm at 1 ms).
+#[inline]
+#[must_use]
+pub fn candidate_gap(h: f64) -> f64 {
+    CANDIDATE_APPROACH_SPEED * h
+}
+
+/// Factor on a slot's last relative velocity in the candidate test ([`is_candidate`]).
 pub const APPROACH_SAFETY: f64 = 3.0;
 
 /// Whether slot geometry `g` goes into the step's program to begin with, given its relative
 /// velocity at the start of the step (normal `u_n`, positive away from the wall, and the
-/// tangential speed `u_t`) and the step `h`.
+/// tangential speed `u_t`), the step `h` and the gap margin `margin` ([`candidate_gap`] of
+/// the scenario's internal step).
 #[must_use]
-pub fn is_candidate(g: &SlotGeom, u_n: f64, u_t: f64, h: f64) -> bool {
+pub fn is_candidate(g: &SlotGeom, u_n: f64, u_t: f64, h: f64, margin: f64) -> bool {
     g.live
-        && (g.gap < CANDIDATE_GAP
+        && (g.gap < margin
             || APPROACH_SAFETY * (u_n - g.law.mu * u_t) < g.law.target_normal_velocity(g.gap, h))
 }
 
