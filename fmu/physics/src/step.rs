@@ -258,12 +258,12 @@ impl Simulation {
             Horizon::Step(h) => {
                 self.assemble_forces(h, inputs);
                 self.ws.vhat_shift.iter_mut().for_each(|v| *v = 0.0);
-                self.select_slots(h);
+                self.select_slots(h, slots::candidate_gap(self.scenario.internal_step));
             }
             Horizon::Rate => {
                 self.assemble_rate_forces(inputs)?;
                 self.ws.vhat_shift.iter_mut().for_each(|v| *v = 0.0);
-                self.select_slots(0.0);
+                self.select_slots(0.0, slots::RATE_CANDIDATE_GAP);
                 for sl in 0..self.layout.n_slots {
                     let g = &self.ws.slots[sl];
                     self.ws.included[sl] &= g.law.rate_compliance(g.gap).is_finite();
@@ -452,11 +452,10 @@ impl Simulation {
         assemble::assemble(&inp, &mut ws.slots, &mut ws.program);
     }
 
-    /// The slots that the step's program starts with ([`slots::is_candidate`], from the
-    /// velocities at the start of the step); every slot if pruning is off.
-    fn select_slots(&mut self, h: f64) {
+    /// The slots that the program starts with ([`slots::is_candidate`] with the gap `margin`,
+    /// from the velocities at the start of the step); every slot if pruning is off.
+    fn select_slots(&mut self, h: f64, margin: f64) {
         let prune = self.scenario.solver.prune_slots;
-        let margin = slots::candidate_gap(self.scenario.internal_step);
         for sl in 0..self.layout.n_slots {
             let keep = !prune || {
                 let (un, ut1, ut2) = self.slot_velocity(sl);

@@ -347,13 +347,18 @@ pub fn candidate_gap(h: f64) -> f64 {
     CANDIDATE_APPROACH_SPEED * h
 }
 
+/// The candidate test's gap margin [m] in the rate problem (model exchange's derivatives),
+/// which has no step: the former fixed margin, so that the posed set, and with it the rates
+/// to the solver's tolerance, does not depend on the scenario's `internal_step`.
+pub const RATE_CANDIDATE_GAP: f64 = 4e-4;
+
 /// Factor on a slot's last relative velocity in the candidate test ([`is_candidate`]).
 pub const APPROACH_SAFETY: f64 = 3.0;
 
 /// Whether slot geometry `g` goes into the step's program to begin with, given its relative
 /// velocity at the start of the step (normal `u_n`, positive away from the wall, and the
 /// tangential speed `u_t`), the step `h` and the gap margin `margin` ([`candidate_gap`] of
-/// the scenario's internal step).
+/// the scenario's internal step in a step, [`RATE_CANDIDATE_GAP`] in the rate problem).
 #[must_use]
 pub fn is_candidate(g: &SlotGeom, u_n: f64, u_t: f64, h: f64, margin: f64) -> bool {
     g.live
