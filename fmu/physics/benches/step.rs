@@ -271,10 +271,12 @@ fn bench(c: &mut Criterion) {
     clarabel_floor();
 }
 
-/// Clarabel's KKT matrix of a captured program as Clarabel factors it (upper triangle of
-/// [P, Aᵀ; A, −W²] with W² a dense 3×3 block per second-order cone and a diagonal for the
-/// zero cone; identity blocks stand in for the scalings, which leave the pattern unchanged),
-/// factored by Clarabel's own QDLDL with its default (AMD) ordering. Returns the dimension,
+/// Clarabel's KKT matrix of a captured program as Clarabel factors it: the upper triangle of
+/// [P, Aᵀ; A, −W²], with W² a dense 3×3 block per second-order cone and a diagonal for the
+/// zero cone. Stand-in values for the scalings (−1 on a cone block's diagonal, −0.1 off it,
+/// −1e-8 for the zero cone, 1e-8 where P has no diagonal entry) leave the pattern and the
+/// work of the factorisation unchanged. It is factored by Clarabel's own QDLDL with its
+/// default (AMD) ordering. Returns the dimension,
 /// nonzeros of the matrix and of L, and the median time of one numeric factorisation and of
 /// one pair of triangular solves [s] (each over `reps` repetitions).
 fn kkt_factor_time(p: &ConicProblem, reps: usize) -> (usize, usize, usize, f64, f64) {
