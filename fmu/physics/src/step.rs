@@ -13,6 +13,7 @@
 use crate::conic::assemble::{self, AssemblyInputs, HandleTargets, Horizon};
 use crate::conic::layout::{tdof, xdof, SlotKind};
 use crate::conic::SolveFailure;
+use crate::contact::law::SlotMemory;
 use crate::contact::slots;
 use crate::drive;
 use crate::error::StepError;
@@ -570,9 +571,10 @@ impl Simulation {
         // Generalized contact impulse Jᵀγ and per-slot outputs.
         self.ws.jt_gamma.iter_mut().for_each(|v| *v = 0.0);
         if !integrate {
+            // Sized here; every slot's entry is written in the loop below.
             self.ws
                 .pending_memory
-                .clone_from(&self.state.contact_memory);
+                .resize(self.layout.n_slots, SlotMemory::default());
         }
         let mut contacts = std::mem::take(&mut self.outputs.contacts);
         contacts.resize(self.layout.n_slots, ContactOutput::default());
