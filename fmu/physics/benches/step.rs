@@ -134,15 +134,7 @@ fn fitted_exponent(points: &[(f64, f64)]) -> f64 {
 }
 
 fn median_step_time(sim: &mut Simulation, inp: &DriveInputs, h: f64, n: usize) -> f64 {
-    let mut t: Vec<f64> = (0..n)
-        .map(|_| {
-            let s = Instant::now();
-            sim.step(h, inp).expect("bench step");
-            s.elapsed().as_secs_f64()
-        })
-        .collect();
-    t.sort_by(f64::total_cmp);
-    t[n / 2]
+    step_and_iteration_time(sim, inp, h, n).0
 }
 
 fn bench(c: &mut Criterion) {
@@ -365,7 +357,7 @@ fn step_and_iteration_time(
     let mut iters = 0.0;
     for _ in 0..n {
         let s = Instant::now();
-        sim.step(h, inp).expect("floor step");
+        sim.step(h, inp).expect("bench step");
         step.push(s.elapsed().as_secs_f64());
         let o = sim.outputs();
         iters += f64::from(o.solver_iterations);
